@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from multilift_mj.config import TrajectoryConfig
+from multilift_mj.jit import njit
 
 #: Yaw angular-acceleration limit for the yaw manoeuvre, rad/s² (project choice).
 YAW_ACCEL_RADPS2 = math.radians(0.5)
@@ -53,45 +54,92 @@ class SmoothMove:
         object.__setattr__(self, "t_acc", t_acc)
         object.__setattr__(self, "duration", (d / v + t_acc) if v > 0 else 0.0)
 
-    def _pulse(self, tau: float) -> tuple[float, float, float]:
-        """Distance, speed, acceleration after time tau of an accelerating pulse (unsigned)."""
-        A, Ta = self.a_max, self.t_acc
-        w = 2.0 * math.pi / Ta
-        acc = 0.5 * A * (1.0 - math.cos(w * tau))
-        vel = 0.5 * A * (tau - math.sin(w * tau) / w)
-        pos = 0.5 * A * (tau * tau / 2.0 + (math.cos(w * tau) - 1.0) / (w * w))
-        return pos, vel, acc
+    @property
+    def params(self) -> tuple[float, float, float, float, float]:
+        """(distance, a_max, speed, t_acc, duration): what :func:`_move_sample` needs."""
+        return self.distance, self.a_max, self.speed, self.t_acc, self.duration
 
     def sample(self, t: float) -> tuple[float, float, float]:
         """(s, ṡ, s̈) at time t after the start; clamped outside [0, duration]."""
-        if self.speed == 0.0 or t <= 0.0:
-            return 0.0, 0.0, 0.0
-        sign = 1.0 if self.distance >= 0 else -1.0
-        d, v, Ta, T = abs(self.distance), self.speed, self.t_acc, self.duration
-        if t >= T:
-            return sign * d, 0.0, 0.0
-        if t < Ta:
-            s, sd, sdd = self._pulse(t)
-        elif t <= T - Ta:
-            s0, _, _ = self._pulse(Ta)
-            s, sd, sdd = s0 + v * (t - Ta), v, 0.0
-        else:
-            s1, sd1, sdd1 = self._pulse(T - t)
-            s, sd, sdd = d - s1, sd1, -sdd1
-        return sign * s, sign * sd, sign * sdd
+        return _move_sample(*self.params, float(t))
+
+
+@njit
+def _pulse(A: float, Ta: float, tau: float) -> tuple[float, float, float]:
+    """Distance, speed, acceleration after time tau of an accelerating pulse (unsigned)."""
+    w = 2.0 * math.pi / Ta
+    acc = 0.5 * A * (1.0 - math.cos(w * tau))
+    vel = 0.5 * A * (tau - math.sin(w * tau) / w)
+    pos = 0.5 * A * (tau * tau / 2.0 + (math.cos(w * tau) - 1.0) / (w * w))
+    return pos, vel, acc
+
+
+@njit
+def _move_sample(distance: float, a_max: float, speed: float, t_acc: float, duration: float, t: float) -> tuple[float, float, float]:
+    """SmoothMove.sample on its parameters (compiled; the run loop calls it directly)."""
+    if speed == 0.0 or t <= 0.0:
+        return 0.0, 0.0, 0.0
+    sign = 1.0 if distance >= 0 else -1.0
+    d, v, Ta, T = abs(distance), speed, t_acc, duration
+    if t >= T:
+        return sign * d, 0.0, 0.0
+    if t < Ta:
+        s, sd, sdd = _pulse(a_max, Ta, t)
+    elif t <= T - Ta:
+        s0, _, _ = _pulse(a_max, Ta, Ta)
+        s, sd, sdd = s0 + v * (t - Ta), v, 0.0
+    else:
+        s1, sd1, sdd1 = _pulse(a_max, Ta, T - t)
+        s, sd, sdd = d - s1, sd1, -sdd1
+    return sign * s, sign * sd, sign * sdd
+
+
+#: `Trajectory.kind` codes of the compiled sampler.
+KIND_HOVER, KIND_TRANSPORT = 0, 1
+
+
+@njit
+def sample_into(kind: int, params: np.ndarray, t: float, out: np.ndarray) -> None:
+    """The desired state at t into out (6, 3): rows pos, vel, acc, euler, euler_rate,
+    euler_acc (the fields of DesiredState). `params` as built by the trajectory classes:
+    hover (pos (3), yaw); transport (start (3), yaw0, t_climb, t_cruise, t_yaw, then
+    the climb, cruise and yaw moves, 5 numbers each)."""
+    out[:] = 0.0
+    if kind == KIND_HOVER:
+        for j in range(3):
+            out[0, j] = params[j]
+        out[3, 2] = params[3]
+        return
+    h, hd, hdd = _move_sample(params[7], params[8], params[9], params[10], params[11], t - params[4])
+    x, xd, xdd = _move_sample(params[12], params[13], params[14], params[15], params[16], t - params[5])
+    y, yd, ydd = _move_sample(params[17], params[18], params[19], params[20], params[21], t - params[6])
+    out[0, 0] = params[0] + x
+    out[0, 1] = params[1] + 0.0
+    out[0, 2] = params[2] + (-h)
+    out[1, 0], out[1, 2] = xd, -hd
+    out[2, 0], out[2, 2] = xdd, -hdd
+    out[3, 2] = params[3] + y
+    out[4, 2] = yd
+    out[5, 2] = ydd
+
+
+def _desired_from(out: np.ndarray) -> DesiredState:
+    return DesiredState(out[0].copy(), out[1].copy(), out[2].copy(), out[3].copy(), out[4].copy(), out[5].copy())
 
 
 class HoverTrajectory:
     """Hold a fixed point and yaw."""
 
+    kind = KIND_HOVER
+
     def __init__(self, cfg: TrajectoryConfig) -> None:
-        z = np.zeros(3)
         self.duration = 0.0
-        self._state = DesiredState(np.array(cfg.start_ned_m, float), z.copy(), z.copy(), np.array([0.0, 0.0, math.radians(cfg.yaw_deg)]), z.copy(), z.copy())
+        self.params = np.array([*cfg.start_ned_m, math.radians(cfg.yaw_deg)], dtype=float)
+        self._out = np.zeros((6, 3))
 
     def sample(self, t: float) -> DesiredState:
-        s = self._state
-        return DesiredState(s.pos.copy(), s.vel.copy(), s.acc.copy(), s.euler.copy(), s.euler_rate.copy(), s.euler_acc.copy())
+        sample_into(self.kind, self.params, float(t), self._out)
+        return _desired_from(self._out)
 
 
 class TransportTrajectory:
@@ -115,20 +163,14 @@ class TransportTrajectory:
         self.t_hold = self.t_yaw + yaw.duration
         self.duration = self.t_hold + cfg.hold_s
         self._climb, self._cruise, self._yaw = climb, cruise, yaw
+        self.params = np.array([*self.start, self.yaw0, self.t_climb, self.t_cruise, self.t_yaw, *climb.params, *cruise.params, *yaw.params], dtype=float)
+        self._out = np.zeros((6, 3))
+
+    kind = KIND_TRANSPORT
 
     def sample(self, t: float) -> DesiredState:
-        h, hd, hdd = self._climb.sample(t - self.t_climb)
-        x, xd, xdd = self._cruise.sample(t - self.t_cruise)
-        y, yd, ydd = self._yaw.sample(t - self.t_yaw)
-        pos = self.start + np.array([x, 0.0, -h])
-        return DesiredState(
-            pos,
-            np.array([xd, 0.0, -hd]),
-            np.array([xdd, 0.0, -hdd]),
-            np.array([0.0, 0.0, self.yaw0 + y]),
-            np.array([0.0, 0.0, yd]),
-            np.array([0.0, 0.0, ydd]),
-        )
+        sample_into(self.kind, self.params, float(t), self._out)
+        return _desired_from(self._out)
 
 
 def make_trajectory(cfg: TrajectoryConfig) -> HoverTrajectory | TransportTrajectory:

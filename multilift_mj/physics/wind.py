@@ -49,6 +49,7 @@ from pathlib import Path
 import numpy as np
 
 from multilift_mj.io import atomic_path
+from multilift_mj.jit import njit
 
 __all__ = [
     "DEFAULT_AIRSPEED_FLOOR_MPS",
@@ -88,8 +89,9 @@ _STAT_L22 = 1.0 / _SQRT2
 #: Taylor coefficients of f1(x) = 1 − e^{−x}(1+x) = x² Σ c_j x^j and
 #: f2(x) = 1 − e^{−x}(1+x+x²/2) = x³ Σ d_j x^j, used for small x where the closed forms
 #: cancel catastrophically (x = 2aΔt is ~1e-4 at 50 Hz with L/V of minutes).
-_F1_COEF = tuple((-1) ** j * (j + 1) / math.factorial(j + 2) for j in range(16))
-_F2_COEF = tuple((-1) ** j * ((j + 2) * (j + 1) / 2) / math.factorial(j + 3) for j in range(16))
+_N_COEF = 16
+_F1_COEF = np.array([(-1) ** j * (j + 1) / math.factorial(j + 2) for j in range(_N_COEF)])
+_F2_COEF = np.array([(-1) ** j * ((j + 2) * (j + 1) / 2) / math.factorial(j + 3) for j in range(_N_COEF)])
 _SERIES_X_MAX = 0.5  # above this the closed forms lose < 3 digits; the series needs ≤ 16 terms
 _NOISE_BLOCK = 1024  # steps of pre-drawn normals (5 per step) — a fixed order, so deterministic
 
@@ -116,6 +118,7 @@ class DrydenScales:
                 raise ValueError(f"DrydenScales.{name} must be finite and >= 0, got {value!r}")
 
 
+@njit
 def _scales_tuple(altitude_m: float, W20_mps: float) -> tuple[float, float, float, float]:
     """(L_u, L_w, σ_u, σ_w) in m and m/s — the hot-path core of `dryden_scales`."""
     h = altitude_m / _FT
@@ -168,6 +171,7 @@ def dryden_psd(omega: np.ndarray, scales: DrydenScales, V: float) -> np.ndarray:
     return np.stack([phi_u, second_order(scales.sigma_v, T_v), second_order(scales.sigma_w, T_w)])
 
 
+@njit
 def _second_order_discrete(a: float, dt: float) -> tuple[float, float, float, float, float]:
     """Exact discretisation of the scaled double-pole filter (see module docstring).
 
@@ -181,11 +185,11 @@ def _second_order_discrete(a: float, dt: float) -> tuple[float, float, float, fl
     f0 = -math.expm1(-x)
     if x < _SERIES_X_MAX:
         p1 = 0.0
-        for c in reversed(_F1_COEF):
-            p1 = p1 * x + c
+        for j in range(_N_COEF - 1, -1, -1):
+            p1 = p1 * x + _F1_COEF[j]
         p2 = 0.0
-        for c in reversed(_F2_COEF):
-            p2 = p2 * x + c
+        for j in range(_N_COEF - 1, -1, -1):
+            p2 = p2 * x + _F2_COEF[j]
         f1 = x * x * p1
         f2 = x * x * x * p2
     else:
@@ -204,12 +208,109 @@ def _second_order_discrete(a: float, dt: float) -> tuple[float, float, float, fl
 COEFFICIENT_REL_TOL = 1e-3
 
 
+# Layout of a Dryden generator's state vector (one float64 array per generator, so that
+# the compiled run loop and the methods below advance the same state).
+_XI, _V1, _V2, _W1, _W2 = 0, 1, 2, 3, 4  # scaled filter states
+_SIG_U, _SIG_W, _A_U, _A_W = 5, 6, 7, 8  # σ_u (= σ_v), σ_w; a = V/L for u (and v), w
+_KEY_DT, _KEY_H, _KEY_V, _HAS_KEY = 9, 10, 11, 12  # (dt, h, V) the coefficients belong to
+_SC_H, _SC_V, _HAS_SC = 13, 14, 15  # (h, V floored) the scales belong to
+_COEF = 16  # 12 coefficients: e_u, g_u, then (e, φ12, l11, l21, l22) for v and for w
+_IS_RESET = 28
+_NOISE_POS = 29  # index of the next unused normal in the noise block
+_STATE_SIZE = 30
+
+
+@njit
+def _dryden_update_scales(st, altitude_m, airspeed_mps, W20, floor):
+    V = airspeed_mps if airspeed_mps > floor else floor
+    if st[_HAS_SC] == 1.0 and st[_SC_H] == altitude_m and st[_SC_V] == V:
+        return
+    L_u, L_w, sig_u, sig_w = _scales_tuple(altitude_m, W20)
+    st[_SIG_U] = sig_u
+    st[_SIG_W] = sig_w
+    st[_A_U] = V / L_u  # L_v = L_u, so v shares a_u
+    st[_A_W] = V / L_w
+    st[_SC_H] = altitude_m
+    st[_SC_V] = V
+    st[_HAS_SC] = 1.0
+
+
+@njit
+def _dryden_update_coefficients(st, dt, altitude_m, airspeed_mps, W20, floor):
+    _dryden_update_scales(st, altitude_m, airspeed_mps, W20, floor)
+    a_u = st[_A_U]
+    st[_COEF] = math.exp(-a_u * dt)
+    st[_COEF + 1] = math.sqrt(-math.expm1(-2.0 * a_u * dt))
+    c = _second_order_discrete(a_u, dt)
+    for j in range(5):
+        st[_COEF + 2 + j] = c[j]
+    c = _second_order_discrete(st[_A_W], dt)
+    for j in range(5):
+        st[_COEF + 7 + j] = c[j]
+    st[_KEY_DT] = dt
+    st[_KEY_H] = altitude_m
+    st[_KEY_V] = airspeed_mps
+    st[_HAS_KEY] = 1.0
+
+
+@njit
+def _dryden_output(st):
+    s_u = st[_SIG_U]
+    return s_u * st[_XI], s_u * (_C1 * st[_V1] + _C2 * st[_V2]), st[_SIG_W] * (_C1 * st[_W1] + _C2 * st[_W2])
+
+
+@njit
+def _dryden_reset(st, noise, altitude_m, airspeed_mps, W20, floor):
+    """Stationary draw of the state; uses the next 5 normals of `noise` (the caller
+    guarantees they exist). Returns the gust (u, v, w)."""
+    _dryden_update_scales(st, altitude_m, airspeed_mps, W20, floor)
+    k = int(st[_NOISE_POS])
+    n1, n3 = noise[k + 1], noise[k + 3]
+    st[_XI] = noise[k]
+    st[_V1] = n1
+    st[_V2] = _STAT_L21 * n1 + _STAT_L22 * noise[k + 2]
+    st[_W1] = n3
+    st[_W2] = _STAT_L21 * n3 + _STAT_L22 * noise[k + 4]
+    st[_NOISE_POS] = k + 5
+    st[_IS_RESET] = 1.0
+    return _dryden_output(st)
+
+
+@njit
+def _dryden_step(st, noise, dt, altitude_m, airspeed_mps, W20, floor):
+    """Advance by dt (exact) with the next 5 normals of `noise`; returns the gust (u, v, w).
+    The state must be reset; the caller guarantees the normals exist."""
+    if (
+        st[_HAS_KEY] == 0.0
+        or dt != st[_KEY_DT]
+        or abs(altitude_m - st[_KEY_H]) > COEFFICIENT_REL_TOL * max(abs(st[_KEY_H]), 3.0)
+        or abs(airspeed_mps - st[_KEY_V]) > COEFFICIENT_REL_TOL * max(st[_KEY_V], floor)
+    ):
+        _dryden_update_coefficients(st, dt, altitude_m, airspeed_mps, W20, floor)
+    c = _COEF
+    k = int(st[_NOISE_POS])
+    n0, n1, n2, n3, n4 = noise[k], noise[k + 1], noise[k + 2], noise[k + 3], noise[k + 4]
+    st[_NOISE_POS] = k + 5
+    st[_XI] = st[c] * st[_XI] + st[c + 1] * n0
+    v1, v2 = st[_V1], st[_V2]
+    e_v, p_v, a_v, b_v, c_v = st[c + 2], st[c + 3], st[c + 4], st[c + 5], st[c + 6]
+    st[_V1] = e_v * (v1 + p_v * v2) + a_v * n1
+    st[_V2] = e_v * v2 + b_v * n1 + c_v * n2
+    w1, w2 = st[_W1], st[_W2]
+    e_w, p_w, a_w, b_w, c_w = st[c + 7], st[c + 8], st[c + 9], st[c + 10], st[c + 11]
+    st[_W1] = e_w * (w1 + p_w * w2) + a_w * n3
+    st[_W2] = e_w * w2 + b_w * n3 + c_w * n4
+    return _dryden_output(st)
+
+
 class DrydenTurbulence:
     """Dryden gust generator (u, v, w), exact for any time step, deterministic per seed.
 
     Usage: `reset(h, V)` once (stationary start), then `step(dt, h, V)` every control
     step. Parameters may change between steps; coefficients are recomputed only when
-    (dt, h, V) differ from the previous call.
+    (dt, h, V) move by more than COEFFICIENT_REL_TOL from those of the last update.
+    The state lives in one array (`state`) and the normals in a pre-drawn block
+    (`noise`), so that the compiled run loop advances exactly this generator.
     """
 
     def __init__(
@@ -231,56 +332,26 @@ class DrydenTurbulence:
         self.seed = int(seed)
         self.airspeed_floor_mps = float(airspeed_floor_mps)
         self._rng = np.random.Generator(np.random.PCG64(self.seed))
-        self._noise: list[float] = []
-        self._k = 0
-        # scaled states: ξ (u), (v1, v2), (w1, w2)
-        self._xi = 0.0
-        self._v1 = self._v2 = self._w1 = self._w2 = 0.0
-        self._is_reset = False
-        self._key: tuple[float, float, float] | None = None  # (dt, altitude_m, airspeed_mps)
-        self._scale_key: tuple[float, float] | None = None  # (altitude_m, V floored)
-        self._sig_u = self._sig_w = 0.0
-        self._a_u = self._a_w = 1.0
-        self._coef = (0.0,) * 12
+        # Normals are drawn in blocks of _NOISE_BLOCK steps (5 per step), in a fixed order.
+        self.noise = np.empty(5 * _NOISE_BLOCK)
+        self.state = np.zeros(_STATE_SIZE)
+        self.state[_NOISE_POS] = self.noise.size  # empty: the first use draws a block
 
     # -- internals ---------------------------------------------------------------------
-    def _normals(self) -> tuple[float, float, float, float, float]:
-        k = self._k
-        if k + 5 > len(self._noise):
-            self._noise = self._rng.standard_normal(5 * _NOISE_BLOCK).tolist()
-            k = 0
-        self._k = k + 5
-        n = self._noise
-        return n[k], n[k + 1], n[k + 2], n[k + 3], n[k + 4]
+    def ensure_noise(self) -> None:
+        """Draw the next block of normals when fewer than one step's (5) are left."""
+        if self.state[_NOISE_POS] + 5 > self.noise.size:
+            self._rng.standard_normal(out=self.noise)
+            self.state[_NOISE_POS] = 0.0
 
-    def _update_scales(self, altitude_m: float, airspeed_mps: float) -> None:
-        V = airspeed_mps if airspeed_mps > self.airspeed_floor_mps else self.airspeed_floor_mps
-        key = (altitude_m, V)
-        if key == self._scale_key:
-            return
-        L_u, L_w, self._sig_u, self._sig_w = _scales_tuple(altitude_m, self.W20_mps)
-        self._a_u = V / L_u  # L_v = L_u, so v shares a_u
-        self._a_w = V / L_w
-        self._scale_key = key
+    @property
+    def _coef(self) -> np.ndarray:
+        """The 12 discrete filter coefficients of the last update."""
+        return self.state[_COEF : _COEF + 12].copy()
 
-    def _update_coefficients(self, dt: float, altitude_m: float, airspeed_mps: float) -> None:
-        if not (dt > 0.0 and math.isfinite(dt)):
-            raise ValueError(f"dt must be finite and > 0, got {dt!r}")
-        self._update_scales(altitude_m, airspeed_mps)
-        e_u = math.exp(-self._a_u * dt)
-        g_u = math.sqrt(-math.expm1(-2.0 * self._a_u * dt))
-        self._coef = (e_u, g_u) + _second_order_discrete(self._a_u, dt) + _second_order_discrete(self._a_w, dt)
-        self._key = (dt, altitude_m, airspeed_mps)
-
-    def _output(self) -> np.ndarray:
-        s_u = self._sig_u
-        return np.array(
-            (
-                s_u * self._xi,
-                s_u * (_C1 * self._v1 + _C2 * self._v2),
-                self._sig_w * (_C1 * self._w1 + _C2 * self._w2),
-            )
-        )
+    @property
+    def is_reset(self) -> bool:
+        return bool(self.state[_IS_RESET])
 
     # -- public ------------------------------------------------------------------------
     def reset(self, altitude_m: float, airspeed_mps: float) -> np.ndarray:
@@ -294,13 +365,8 @@ class DrydenTurbulence:
             (3,) the initial gust (u, v, w), m/s, in the gust axes; each component has
             variance σ² over seeds (stationary start).
         """
-        self._update_scales(float(altitude_m), float(airspeed_mps))
-        n0, n1, n2, n3, n4 = self._normals()
-        self._xi = n0
-        self._v1, self._v2 = n1, _STAT_L21 * n1 + _STAT_L22 * n2
-        self._w1, self._w2 = n3, _STAT_L21 * n3 + _STAT_L22 * n4
-        self._is_reset = True
-        return self._output()
+        self.ensure_noise()
+        return np.array(_dryden_reset(self.state, self.noise, float(altitude_m), float(airspeed_mps), self.W20_mps, self.airspeed_floor_mps))
 
     def step(self, dt: float, altitude_m: float, airspeed_mps: float) -> np.ndarray:
         """Advance the gust state by dt (exact) and return it.
@@ -314,26 +380,12 @@ class DrydenTurbulence:
             (3,) gust (u, v, w), m/s, in the gust axes (u along the mean relative wind,
             v to its right, w down). Calls `reset` first if it was never called.
         """
-        if not self._is_reset:
+        if not (dt > 0.0 and math.isfinite(dt)):
+            raise ValueError(f"dt must be finite and > 0, got {dt!r}")
+        if not self.is_reset:
             self.reset(altitude_m, airspeed_mps)
-        key = self._key
-        if (
-            key is None
-            or dt != key[0]
-            or abs(altitude_m - key[1]) > COEFFICIENT_REL_TOL * max(abs(key[1]), 3.0)
-            or abs(airspeed_mps - key[2]) > COEFFICIENT_REL_TOL * max(key[2], self.airspeed_floor_mps)
-        ):
-            self._update_coefficients(float(dt), float(altitude_m), float(airspeed_mps))
-        e_u, g_u, e_v, p_v, a_v, b_v, c_v, e_w, p_w, a_w, b_w, c_w = self._coef
-        n0, n1, n2, n3, n4 = self._normals()
-        self._xi = e_u * self._xi + g_u * n0
-        v1, v2 = self._v1, self._v2
-        self._v1 = e_v * (v1 + p_v * v2) + a_v * n1
-        self._v2 = e_v * v2 + b_v * n1 + c_v * n2
-        w1, w2 = self._w1, self._w2
-        self._w1 = e_w * (w1 + p_w * w2) + a_w * n3
-        self._w2 = e_w * w2 + b_w * n3 + c_w * n4
-        return self._output()
+        self.ensure_noise()
+        return np.array(_dryden_step(self.state, self.noise, float(dt), float(altitude_m), float(airspeed_mps), self.W20_mps, self.airspeed_floor_mps))
 
 
 def mean_wind_ned(speed_mps: float, from_deg: float) -> np.ndarray:
@@ -346,6 +398,34 @@ def mean_wind_ned(speed_mps: float, from_deg: float) -> np.ndarray:
     return np.array((-speed_mps * math.cos(chi), -speed_mps * math.sin(chi), 0.0))
 
 
+#: Below this horizontal relative-wind speed, m/s, its direction is undefined and the
+#: gust axes fall back to the mean wind direction, then to north.
+_DIRECTION_EPS_MPS = 1e-3
+
+
+@njit
+def _wind_sample(mean, fallback, st, noise, dt, pos, vel, W20, floor, out):
+    """Mean wind + gust at the payload into `out` (3,) NED. dt = 0 resets the generator
+    (stationary draw), else advances it by dt. The gust axes follow the horizontal mean
+    relative wind (mean wind − payload velocity); V = its magnitude; altitude = −D."""
+    rx, ry, rz = mean[0] - vel[0], mean[1] - vel[1], mean[2] - vel[2]
+    rh = math.hypot(rx, ry)
+    if rh > _DIRECTION_EPS_MPS:
+        cx, cy = rx / rh, ry / rh
+    else:
+        cx, cy = fallback[0], fallback[1]
+    V = math.sqrt(rh * rh + rz * rz)
+    h = -pos[2]
+    if dt == 0.0:
+        u, v, w = _dryden_reset(st, noise, h, V, W20, floor)
+    else:
+        u, v, w = _dryden_step(st, noise, dt, h, V, W20, floor)
+    # e_u = (cx, cy, 0), e_v = (−cy, cx, 0) (right of u), e_w = down
+    out[0] = mean[0] + u * cx - v * cy
+    out[1] = mean[1] + u * cy + v * cx
+    out[2] = mean[2] + w
+
+
 class WindModel:
     """Mean wind + Dryden turbulence at the payload, in NED.
 
@@ -355,9 +435,7 @@ class WindModel:
     altitude = −D.
     """
 
-    #: Below this horizontal relative-wind speed, m/s, its direction is undefined and the
-    #: gust axes fall back to the mean wind direction, then to north.
-    DIRECTION_EPS_MPS = 1e-3
+    DIRECTION_EPS_MPS = _DIRECTION_EPS_MPS
 
     def __init__(
         self,
@@ -384,40 +462,13 @@ class WindModel:
         if not math.isfinite(from_deg):
             raise ValueError(f"wind from_deg must be finite, got {from_deg!r}")
         self.mean_ned = mean_wind_ned(speed_mps, from_deg)
-        self._mean = tuple(float(c) for c in self.mean_ned)
         self.turbulence = bool(turbulence)
         self.apply_to_helicopters = bool(apply_to_helicopters)
         self.dryden = DrydenTurbulence(W20_mps, seed, airspeed_floor_mps)
-        hx, hy = self._mean[0], self._mean[1]
+        hx, hy = float(self.mean_ned[0]), float(self.mean_ned[1])
         hn = math.hypot(hx, hy)
-        self._fallback_dir = (hx / hn, hy / hn) if hn > self.DIRECTION_EPS_MPS else (1.0, 0.0)
-        self._last = self.mean_ned.copy()
-
-    def _axes_and_airspeed(
-        self, payload_pos_ned: np.ndarray, payload_vel_ned: np.ndarray
-    ) -> tuple[float, float, float, float]:
-        px, py, pz = payload_pos_ned.tolist() if isinstance(payload_pos_ned, np.ndarray) else payload_pos_ned
-        vx, vy, vz = payload_vel_ned.tolist() if isinstance(payload_vel_ned, np.ndarray) else payload_vel_ned
-        rx, ry, rz = self._mean[0] - vx, self._mean[1] - vy, self._mean[2] - vz
-        rh = math.hypot(rx, ry)
-        cx, cy = (rx / rh, ry / rh) if rh > self.DIRECTION_EPS_MPS else self._fallback_dir
-        return cx, cy, math.sqrt(rh * rh + rz * rz), -pz
-
-    def _to_ned(self, gust: np.ndarray, cx: float, cy: float) -> np.ndarray:
-        u, v, w = gust.tolist()
-        m = self._mean
-        # e_u = (cx, cy, 0), e_v = (−cy, cx, 0) (right of u), e_w = down
-        out = np.array((m[0] + u * cx - v * cy, m[1] + u * cy + v * cx, m[2] + w))
-        self._last = out
-        return out
-
-    def reset(self, payload_pos_ned: np.ndarray, payload_vel_ned: np.ndarray) -> np.ndarray:
-        """Stationary start of the turbulence; returns the initial wind (3,) NED, m/s."""
-        if not self.turbulence:
-            self._last = self.mean_ned.copy()
-            return self._last.copy()
-        cx, cy, V, h = self._axes_and_airspeed(payload_pos_ned, payload_vel_ned)
-        return self._to_ned(self.dryden.reset(h, V), cx, cy).copy()
+        self._fallback = np.array((hx / hn, hy / hn) if hn > _DIRECTION_EPS_MPS else (1.0, 0.0))
+        self._last = self.mean_ned.copy()  # updated in place
 
     def sample(self, dt: float, payload_pos_ned: np.ndarray, payload_vel_ned: np.ndarray) -> np.ndarray:
         """Advance the turbulence by dt and return the wind at the payload.
@@ -432,8 +483,24 @@ class WindModel:
         """
         if not self.turbulence:
             return self.mean_ned.copy()
-        cx, cy, V, h = self._axes_and_airspeed(payload_pos_ned, payload_vel_ned)
-        return self._to_ned(self.dryden.step(dt, h, V), cx, cy).copy()
+        gen = self.dryden
+        if not (dt > 0.0 and math.isfinite(dt)):
+            raise ValueError(f"dt must be finite and > 0, got {dt!r}")
+        if not gen.is_reset:
+            self.reset(payload_pos_ned, payload_vel_ned)
+        gen.ensure_noise()
+        _wind_sample(self.mean_ned, self._fallback, gen.state, gen.noise, float(dt), np.asarray(payload_pos_ned, float), np.asarray(payload_vel_ned, float), gen.W20_mps, gen.airspeed_floor_mps, self._last)
+        return self._last.copy()
+
+    def reset(self, payload_pos_ned: np.ndarray, payload_vel_ned: np.ndarray) -> np.ndarray:
+        """Stationary start of the turbulence; returns the initial wind (3,) NED, m/s."""
+        if not self.turbulence:
+            self._last[:] = self.mean_ned
+            return self._last.copy()
+        gen = self.dryden
+        gen.ensure_noise()
+        _wind_sample(self.mean_ned, self._fallback, gen.state, gen.noise, 0.0, np.asarray(payload_pos_ned, float), np.asarray(payload_vel_ned, float), gen.W20_mps, gen.airspeed_floor_mps, self._last)
+        return self._last.copy()
 
     @property
     def last_sample_ned(self) -> np.ndarray:
