@@ -90,11 +90,11 @@ import qpsolvers
 import scipy.linalg
 from numpy.lib.stride_tricks import as_strided
 from proxsuite import proxqp
-from scipy.linalg.lapack import dposv as _dposv  # Cholesky solve: ~1 µs, np.linalg.solve ~4 µs
 from scipy.spatial import ConvexHull
 
 from multilift_mj.constants import CABLE_TENSION_MAX_N, MIN_SEPARATION_M
 from multilift_mj.geometry import geometry_matrix
+from multilift_mj.jit import njit
 
 __all__ = [
     "AllocationInfeasibleError",
@@ -401,6 +401,171 @@ def _tension_rows(
     return R, np.tile(per_cable, n)
 
 
+# --------------------------------------------------------------------------------------
+# Compiled kernels of the allocator's hot path (the allocator's methods and the compiled
+# run loop both call these, so there is one implementation). Block structure is used
+# explicitly: Rblk is block diagonal (2×3 per cable), a tension row touches one cable's
+# three columns, a separation row two cables'.
+# --------------------------------------------------------------------------------------
+
+
+@njit
+def _cholesky_solve(H, Bm, X):
+    """X = H⁻¹ Bm for symmetric positive definite H (n, n), Bm (n, k). Returns False
+    (X untouched) if H is not positive definite."""
+    n = H.shape[0]
+    L = np.zeros((n, n))
+    for j in range(n):
+        s = H[j, j]
+        for k in range(j):
+            s -= L[j, k] * L[j, k]
+        if not s > 0.0:
+            return False
+        d = math.sqrt(s)
+        L[j, j] = d
+        for i in range(j + 1, n):
+            t = H[i, j]
+            for k in range(j):
+                t -= L[i, k] * L[j, k]
+            L[i, j] = t / d
+    kc = Bm.shape[1]
+    Y = np.empty((n, kc))
+    for c in range(kc):
+        for i in range(n):
+            t = Bm[i, c]
+            for k in range(i):
+                t -= L[i, k] * Y[k, c]
+            Y[i, c] = t / L[i, i]
+        for i in range(n - 1, -1, -1):
+            t = Y[i, c]
+            for k in range(i + 1, n):
+                t -= L[k, i] * X[k, c]
+            X[i, c] = t / L[i, i]
+    return True
+
+
+@njit
+def _relinearise_kernel(F_lin, dirs0_bias, ca_sw, e2_ratio, Rblk, null, pinv_neg, B, H, Qw_neg, K,
+                        sep, tmin_hat, c_len, c_k, g_scaled, dg_bias, pairs, R, rhs, n_tension):
+    """Angle rows (into Rblk), H = I + BᵀB, Qw_neg = Bᵀ Rblk pinv_neg, the separation rows
+    (into R, rhs) and K = H⁻¹ Qw_neg at the scaled forces F_lin (N, 3). Returns whether H
+    was positive definite (K valid)."""
+    n = F_lin.shape[0]
+    nf = null.shape[1]
+    for i in range(n):
+        hx = F_lin[i, 0] + dirs0_bias[i, 0]
+        hy = F_lin[i, 1] + dirs0_bias[i, 1]
+        hk = ca_sw / math.hypot(hx, hy)
+        e1x, e1y = hx * hk, hy * hk
+        Rblk[2 * i, 3 * i] = e1x
+        Rblk[2 * i, 3 * i + 1] = e1y
+        Rblk[2 * i + 1, 3 * i] = e1y * -e2_ratio
+        Rblk[2 * i + 1, 3 * i + 1] = e1x * e2_ratio
+    # B = Rblk Ñ and Rp = Rblk pinv_neg, block by block.
+    Rp = np.empty((2 * n, 6))
+    for i in range(n):
+        for r in range(2):
+            row = 2 * i + r
+            a0, a1, a2 = Rblk[row, 3 * i], Rblk[row, 3 * i + 1], Rblk[row, 3 * i + 2]
+            for c in range(nf):
+                B[row, c] = a0 * null[3 * i, c] + a1 * null[3 * i + 1, c] + a2 * null[3 * i + 2, c]
+            for c in range(6):
+                Rp[row, c] = a0 * pinv_neg[3 * i, c] + a1 * pinv_neg[3 * i + 1, c] + a2 * pinv_neg[3 * i + 2, c]
+    for a in range(nf):
+        for b in range(a, nf):
+            t = 1.0 if a == b else 0.0
+            for r in range(2 * n):
+                t += B[r, a] * B[r, b]
+            H[a, b] = t
+            H[b, a] = t
+        for c in range(6):
+            t = 0.0
+            for r in range(2 * n):
+                t += B[r, a] * Rp[r, c]
+            Qw_neg[a, c] = t
+    if sep:
+        t = np.empty(n)
+        U = np.empty((n, 3))
+        centre = np.empty((n, 3))
+        rp = np.empty((n, 3))
+        for i in range(n):
+            ti = math.hypot(math.hypot(F_lin[i, 0], F_lin[i, 1]), F_lin[i, 2])
+            ti = max(ti, tmin_hat)
+            t[i] = ti
+            for j in range(3):
+                U[i, j] = F_lin[i, j] / ti
+                centre[i, j] = U[i, j] * c_len + g_scaled[i, j]
+                rp[i, j] = F_lin[i, j] * c_k + centre[i, j]
+        for p in range(pairs.shape[0]):
+            i, j = pairs[p, 0], pairs[p, 1]
+            dx = rp[i, 0] - rp[j, 0] + dg_bias[p, 0]
+            dy = rp[i, 1] - rp[j, 1] + dg_bias[p, 1]
+            dz = rp[i, 2] - rp[j, 2] + dg_bias[p, 2]
+            dn = math.hypot(math.hypot(dx, dy), dz)
+            nx, ny, nz = dx / dn, dy / dn, dz / dn
+            row = n_tension + p
+            R[row, :] = 0.0
+            # Block k of the row: −D_pk M_k n, M_k n = (a_k + c_k) n − a_k (u_k·n) u_k.
+            for k, sign in ((i, 1.0), (j, -1.0)):
+                ak = c_len / t[k]
+                un = nx * U[k, 0] + ny * U[k, 1] + nz * U[k, 2]
+                ca = -sign * (ak + c_k)
+                cb = un * ak * sign
+                R[row, 3 * k] = ca * nx + cb * U[k, 0]
+                R[row, 3 * k + 1] = ca * ny + cb * U[k, 1]
+                R[row, 3 * k + 2] = ca * nz + cb * U[k, 2]
+            rhs[row] = nx * (centre[i, 0] - centre[j, 0]) + ny * (centre[i, 1] - centre[j, 1]) + nz * (centre[i, 2] - centre[j, 2]) - 1.0
+    return _cholesky_solve(H, Qw_neg, K)
+
+
+@njit
+def _shortcut_map(null, K, pinv, R, n_tension, rows_per_cable, pairs, K_full, RK):
+    """K_full = Ñ K + pinv (3N, 6) and RK = R K_full, using the row sparsity."""
+    m3, nf = null.shape
+    for r in range(m3):
+        for c in range(6):
+            t = pinv[r, c]
+            for k in range(nf):
+                t += null[r, k] * K[k, c]
+            K_full[r, c] = t
+    n = m3 // 3
+    for i in range(n):
+        for q in range(rows_per_cable):
+            row = i * rows_per_cable + q
+            for c in range(6):
+                RK[row, c] = R[row, 3 * i] * K_full[3 * i, c] + R[row, 3 * i + 1] * K_full[3 * i + 1, c] + R[row, 3 * i + 2] * K_full[3 * i + 2, c]
+    for p in range(R.shape[0] - n_tension):
+        row = n_tension + p
+        i, j = pairs[p, 0], pairs[p, 1]
+        for c in range(6):
+            t = 0.0
+            for k in (i, j):
+                t += R[row, 3 * k] * K_full[3 * k, c] + R[row, 3 * k + 1] * K_full[3 * k + 1, c] + R[row, 3 * k + 2] * K_full[3 * k + 2, c]
+            RK[row, c] = t
+
+
+@njit
+def _linearisation_is_current(F_lin, F_ref, ref_tol2):
+    """Every cable of the previous answer within the relative tolerance of F_ref."""
+    for i in range(F_lin.shape[0]):
+        d0, d1, d2 = F_lin[i, 0] - F_ref[i, 0], F_lin[i, 1] - F_ref[i, 1], F_lin[i, 2] - F_ref[i, 2]
+        if not d0 * d0 + d1 * d1 + d2 * d2 <= ref_tol2[i]:
+            return False
+    return True
+
+
+@njit
+def _try_shortcut(RK, rhs, K_full, w, F_sol):
+    """F̂ = K_full w into F_sol if it meets every row (R F̂ ≤ rhs); returns whether it did."""
+    for r in range(RK.shape[0]):
+        t = RK[r, 0] * w[0] + RK[r, 1] * w[1] + RK[r, 2] * w[2] + RK[r, 3] * w[3] + RK[r, 4] * w[4] + RK[r, 5] * w[5]
+        if not t <= rhs[r]:
+            return False
+    for r in range(K_full.shape[0]):
+        F_sol[r] = K_full[r, 0] * w[0] + K_full[r, 1] * w[1] + K_full[r, 2] * w[2] + K_full[r, 3] * w[3] + K_full[r, 4] * w[4] + K_full[r, 5] * w[5]
+    return True
+
+
 class _PersistentQP:
     """One ProxSuite dense QP kept for the allocator's lifetime, with its warm-start state.
 
@@ -466,6 +631,16 @@ class _PersistentQP:
 # --------------------------------------------------------------------------------------
 
 
+#: Per-call state of the allocator kept in one int array (`_flags`), so that the compiled
+#: run loop and the methods read and write the same flags.
+_FLAG_NAMES = ("_has_prev", "_lin_valid", "_shortcut_ok", "_qp_data_stale", "_qp_warm", "_qp_warm_next", "_out_of_reach")
+FLAG_HAS_PREV, FLAG_LIN_VALID, FLAG_SHORTCUT_OK, FLAG_QP_DATA_STALE, FLAG_QP_WARM, FLAG_QP_WARM_NEXT, FLAG_OUT_OF_REACH = range(len(_FLAG_NAMES))
+
+
+def _flag(i: int) -> property:
+    return property(lambda self: bool(self._flags[i]), lambda self, v: self._flags.__setitem__(i, bool(v)))
+
+
 class CableForceAllocator:
     """Null-space cable-force allocation with a persistent, warm-started ProxSuite QP.
 
@@ -475,10 +650,19 @@ class CableForceAllocator:
     call :meth:`reset` between runs.
     """
 
+    _has_prev = _flag(FLAG_HAS_PREV)
+    _lin_valid = _flag(FLAG_LIN_VALID)
+    _shortcut_ok = _flag(FLAG_SHORTCUT_OK)
+    _qp_data_stale = _flag(FLAG_QP_DATA_STALE)
+    _qp_warm = _flag(FLAG_QP_WARM)
+    _qp_warm_next = _flag(FLAG_QP_WARM_NEXT)
+    _out_of_reach = _flag(FLAG_OUT_OF_REACH)
+
     def __init__(self, attachments_body: np.ndarray, settings: AllocatorSettings | None = None) -> None:
         """attachments_body: (N, 3) FRD, m, N ≥ 3."""
         s = AllocatorSettings() if settings is None else settings
         g = _check_attachments(attachments_body)
+        self._flags = np.zeros(len(_FLAG_NAMES), dtype=np.int64)
         self.settings = s
         self.attachments_body = g
         n = g.shape[0]
@@ -505,7 +689,6 @@ class CableForceAllocator:
         self._n_rows = self._n_tension + n_pairs
         self._g_scaled = g / d_min
         self._dg_bias = _SEPARATION_BIAS * (self._pair_diff @ self._g_scaled)
-        self._neg_pair_diff = -self._pair_diff
         self._c_len = s.cable_length_m / d_min
         self._c_k = s.tension_max_N / (s.cable_stiffness_N_per_m * d_min)
 
@@ -514,26 +697,17 @@ class CableForceAllocator:
         # (constant per α), then the separation rows (per linearisation).
         self._R = np.zeros((self._n_rows, 3 * n))
         self._rhs = np.zeros(self._n_rows)
-        self._R_sep3 = self._R[self._n_tension :].reshape(n_pairs, n, 3)
-        self._rhs_sep = self._rhs[self._n_tension :]
         # Angle-residual rows, block diagonal (2N, 3N); `_rot` views its 2×3 diagonal
-        # blocks [√w e1_i; √(wρ) e2_i] so filling it fills the matrix.
+        # blocks [√w e1_i; √(wρ) e2_i]. The e1/e2 z entries are set per α, the rest per
+        # linearisation.
         self._Rblk = np.zeros((2 * n, 3 * n))
         item = self._Rblk.itemsize
         self._rot = as_strided(self._Rblk, shape=(n, 2, 3), strides=(item * (6 * n + 3), item * 3 * n, item))
-        self._rot_e1_xy = self._rot[:, 0, :2]
-        self._rot_e1x, self._rot_e1y = self._rot[:, 0, 0], self._rot[:, 0, 1]
-        self._rot_e2x, self._rot_e2y = self._rot[:, 1, 0], self._rot[:, 1, 1]
-        # [B; I] with B = Rblk Ñ (2N, nf): H = [B; I]ᵀ[B; I] = I + BᵀB.
-        self._B_ext = np.zeros((2 * n + nf, nf))
-        self._B_ext[2 * n :] = np.eye(nf)
-        self._B = self._B_ext[: 2 * n]
+        self._B = np.zeros((2 * n, nf))  # Rblk Ñ: H = I + BᵀB
         self._H = np.zeros((nf, nf))
-        self._Rp = np.zeros((2 * n, 6))
         self._Qw_neg = np.zeros((nf, 6))  # −Bᵀ Rblk pinv: q = Bᵀ b = −Qw_neg @ w
         self._K_full = np.zeros((3 * n, 6))  # unconstrained optimum F̂ = K_full @ w
         self._RK = np.zeros((self._n_rows, 6))  # R @ K_full
-        self._rows = np.zeros(self._n_rows)
         self._q = np.zeros(nf)
         self._C = np.zeros((self._n_rows, nf))  # R Ñ, for ProxSuite
         self._l = np.full(self._n_rows, -np.inf)
@@ -543,39 +717,13 @@ class CableForceAllocator:
         self._F_sol = np.zeros(3 * n)
         self._F_sol3 = self._F_sol.reshape(n, 3)
         self._F_lin = np.zeros((n, 3))  # scaled linearisation point: the previous answer
-        self._F_lin_xy = self._F_lin[:, :2]
-        self._F_lin_x, self._F_lin_y, self._F_lin_z = self._F_lin[:, 0], self._F_lin[:, 1], self._F_lin[:, 2]
         self._F_ref = np.zeros((n, 3))  # the point the linearisation was last built at
-        self._diff = np.zeros((n, 3))
-        self._d2 = np.zeros(n)
         self._ref_tol2 = np.zeros(n)  # (relinearisation_tol·|F̂_ref,i|)²
-        self._hv = np.zeros((n, 2))
-        self._hv_x, self._hv_y = self._hv[:, 0], self._hv[:, 1]
         self._dirs0_bias = _AZIMUTH_BIAS * self._dirs0
-        self._hk = np.zeros((n, 1))
-        self._hk_flat = self._hk.reshape(n)
-        self._t = np.zeros(n)
-        self._t_col = self._t.reshape(n, 1)
-        self._a = np.zeros((1, n))  # (L0/d_min)/|F̂⁰_i| as a row
-        self._a_flat = self._a.reshape(n)
-        self._ac = np.zeros((1, n))  # a_i + c_k
-        self._U = np.zeros((n, 3))  # unit cable directions u⁰_i
-        self._U3 = self._U.reshape(1, n, 3)
-        self._centre = np.zeros((n, 3))  # (g_i + L0 u⁰_i)/d_min
-        self._r = np.zeros((n, 3))  # predicted positions / d_min
-        self._delta = np.zeros((n_pairs, 3))
-        self._delta_x, self._delta_y, self._delta_z = self._delta[:, 0], self._delta[:, 1], self._delta[:, 2]
-        self._dnorm = np.zeros((n_pairs, 1))
-        self._dnorm_flat = self._dnorm.reshape(-1)
-        self._nrm = np.zeros((n_pairs, 3))  # separating-hyperplane normals n_ij
-        self._nrm3 = self._nrm.reshape(n_pairs, 1, 3)
-        self._coef_a = np.zeros((n_pairs, n))
-        self._coef_a3 = self._coef_a.reshape(n_pairs, n, 1)
-        self._coef_b = np.zeros((n_pairs, n))
-        self._coef_b3 = self._coef_b.reshape(n_pairs, n, 1)
-        self._un = np.zeros((n_pairs, n))  # u⁰_k·n_p
-        self._tmp_pn3 = np.zeros((n_pairs, n, 3))
-        self._dcentre = np.zeros((n_pairs, 3))
+
+        self._K = np.zeros((nf, 6))  # H⁻¹ Qw_neg: unconstrained f = K w
+        self._pairs = np.ascontiguousarray(np.column_stack(np.triu_indices(n, 1)), dtype=np.int64)
+        self._rows_per_cable = self._polyhedron[0].shape[0] + 1
 
         self._alpha: float | None = None
         self.reset()
@@ -618,67 +766,27 @@ class CableForceAllocator:
 
     def _relinearise(self) -> None:
         """Rebuild the angle rows, H, the separation rows and the map K at the previous answer."""
-        F_lin = self._F_lin
-        # Azimuth unit vectors of the (biased) horizontal parts, into the e1/e2 rows.
-        np.add(self._F_lin_xy, self._dirs0_bias, out=self._hv)
-        np.hypot(self._hv_x, self._hv_y, out=self._hk_flat)
-        np.divide(self._ca_sw, self._hk_flat, out=self._hk_flat)
-        np.multiply(self._hv, self._hk, out=self._rot_e1_xy)
-        np.multiply(self._rot_e1y, -self._e2_ratio, out=self._rot_e2x)
-        np.multiply(self._rot_e1x, self._e2_ratio, out=self._rot_e2y)
-        # J/2 = ½|f|² + ½|B f + b|² + const (|F|² = |F_LN|² + |f|² since F_LN ⟂ range Ñ),
-        # B = Rblk Ñ, b = Rblk F̂_LN: H = I + BᵀB, q = Bᵀb.
-        np.dot(self._Rblk, self._null, out=self._B)
-        np.dot(self._B_ext.T, self._B_ext, out=self._H)
-        np.dot(self._Rblk, self._pinv_neg, out=self._Rp)
-        np.dot(self._B.T, self._Rp, out=self._Qw_neg)
-        if self._sep:
-            # Same rows as _separation_rows, vectorised over pairs p and cables k.
-            np.hypot(self._F_lin_x, self._F_lin_y, out=self._t)
-            np.hypot(self._t, self._F_lin_z, out=self._t)
-            np.maximum(self._t, self._tmin_hat, out=self._t)
-            np.divide(F_lin, self._t_col, out=self._U)
-            np.divide(self._c_len, self._t, out=self._a_flat)
-            np.add(self._a, self._c_k, out=self._ac)
-            np.multiply(self._U, self._c_len, out=self._centre)
-            self._centre += self._g_scaled
-            np.multiply(F_lin, self._c_k, out=self._r)
-            self._r += self._centre
-            np.dot(self._pair_diff, self._r, out=self._delta)
-            self._delta += self._dg_bias
-            np.hypot(self._delta_x, self._delta_y, out=self._dnorm_flat)
-            np.hypot(self._dnorm_flat, self._delta_z, out=self._dnorm_flat)
-            np.divide(self._delta, self._dnorm, out=self._nrm)
-            # Row block k of pair p: −D_pk M_k n_p, M_k n = (a_k + c_k) n − a_k (u_k·n) u_k.
-            np.dot(self._nrm, self._U.T, out=self._un)
-            np.multiply(self._neg_pair_diff, self._ac, out=self._coef_a)
-            np.multiply(self._un, self._a, out=self._coef_b)
-            self._coef_b *= self._pair_diff
-            np.multiply(self._coef_a3, self._nrm3, out=self._R_sep3)
-            np.multiply(self._coef_b3, self._U3, out=self._tmp_pn3)
-            self._R_sep3 += self._tmp_pn3
-            np.dot(self._pair_diff, self._centre, out=self._dcentre)
-            np.einsum("ij,ij->i", self._nrm, self._dcentre, out=self._rhs_sep)
-            self._rhs_sep -= 1.0
-        # Unconstrained optimum as a map of w: f = −H⁻¹q = H⁻¹ Qw_neg w = K w and
-        # F̂ = F̂_LN + Ñ f = (pinv + Ñ K) w = K_full w; rows R F̂ = (R K_full) w.
-        _, self._K, info = _dposv(self._H, self._Qw_neg)
-        self._shortcut_ok = info == 0
-        if self._shortcut_ok and self.settings.unconstrained_shortcut:
-            np.dot(self._null, self._K, out=self._K_full)
-            self._K_full += self._pinv
-            np.dot(self._R, self._K_full, out=self._RK)
-        self._F_ref[:] = F_lin
-        np.einsum("ij,ij->i", F_lin, F_lin, out=self._ref_tol2)
+        ok = _relinearise_kernel(
+            self._F_lin, self._dirs0_bias, self._ca_sw, self._e2_ratio, self._Rblk, self._null, self._pinv_neg,
+            self._B, self._H, self._Qw_neg, self._K, self._sep, self._tmin_hat, self._c_len, self._c_k,
+            self._g_scaled, self._dg_bias, self._pairs, self._R, self._rhs, self._n_tension,
+        )  # fmt: skip
+        self._finish_relinearise(ok)
+
+    def _finish_relinearise(self, ok: bool) -> None:
+        """What follows the kernel (the compiled loop does the same with `_flags`)."""
+        self._shortcut_ok = ok
+        if ok and self.settings.unconstrained_shortcut:
+            _shortcut_map(self._null, self._K, self._pinv, self._R, self._n_tension, self._rows_per_cable, self._pairs, self._K_full, self._RK)
+        self._F_ref[:] = self._F_lin
+        np.einsum("ij,ij->i", self._F_lin, self._F_lin, out=self._ref_tol2)
         self._ref_tol2 *= self.settings.relinearisation_tol**2
         self._lin_valid = True
         self._qp_data_stale = True
 
     def _linearisation_current(self) -> bool:
         """Whether every cable of the previous answer is within the relative tolerance of F_ref."""
-        np.subtract(self._F_lin, self._F_ref, out=self._diff)
-        np.einsum("ij,ij->i", self._diff, self._diff, out=self._d2)
-        return bool(np.less_equal(self._d2, self._ref_tol2).all())
+        return _linearisation_is_current(self._F_lin, self._F_ref, self._ref_tol2)
 
     # ---------------------------------------------------------------------------------
 
@@ -716,11 +824,8 @@ class CableForceAllocator:
             if not ls_ok:
                 return self._finish(self._clipped_least_norm_of(w), AllocationStatus.CLIPPED_LEAST_NORM, iterations)
 
-        if self._shortcut_ok and self.settings.unconstrained_shortcut:
-            np.dot(self._RK, w, out=self._rows)
-            if np.less_equal(self._rows, self._rhs).all():
-                np.dot(self._K_full, w, out=self._F_sol)
-                return self._finish(self._F_sol3, AllocationStatus.OK, 0)
+        if self._shortcut_ok and self.settings.unconstrained_shortcut and _try_shortcut(self._RK, self._rhs, self._K_full, w, self._F_sol):
+            return self._finish(self._F_sol3, AllocationStatus.OK, 0)
 
         # ---- ProxSuite on f: C = R Ñ, u = rhs − R F̂_LN, q = Bᵀ b ----
         np.dot(self._pinv, w, out=self._F_ln)
