@@ -45,6 +45,9 @@ class SimConfig:
     #: and maxima of the errors use the recorded samples, tension extremes and the
     #: stability checks every step.
     record_every: int = 1
+    #: Run the control loop as one compiled (numba) kernel (`fastloop`); false runs the
+    #: readable Python loop of `sim` (the same computation, equal to round-off).
+    compiled_loop: bool = True
 
 
 @dataclass(frozen=True)

@@ -99,8 +99,17 @@ class PayloadController:
         # First-order low-pass on the rate feedback (exact discretisation); 0 = off.
         tau = cfg.rate_filter_tau_s
         self.rate_alpha = 1.0 if tau <= 0 else 1.0 - float(np.exp(-self.dt / tau))
-        self.hold_integrators = False
+        self.hold = np.zeros(1, dtype=np.bool_)  # hold_integrators, as an array the compiled loop shares
         self.reset()
+
+    @property
+    def hold_integrators(self) -> bool:
+        """Freeze the integrators (set while the allocation reports saturation)."""
+        return bool(self.hold[0])
+
+    @hold_integrators.setter
+    def hold_integrators(self, value: bool) -> None:
+        self.hold[0] = bool(value)
 
     def reset(self) -> None:
         self.int_p = np.zeros(3)

@@ -69,11 +69,9 @@ class ForceHook:
             self._damping = np.zeros(self.n)
 
     def set_wind(self, payload_ned: np.ndarray, heli_ned: np.ndarray) -> None:
-        self.wind_payload_mj = frames.ned_to_mj(payload_ned)
-        heli = np.asarray(heli_ned, dtype=float)
-        if heli.shape != (self.n, 3):
-            heli = np.broadcast_to(heli, (self.n, 3))
-        self.wind_heli_mj = np.ascontiguousarray(frames.ned_to_mj(heli))
+        """Wind for the next physics steps (in place: the compiled loop shares the arrays)."""
+        self.wind_payload_mj[:] = frames.ned_to_mj(payload_ned)
+        self.wind_heli_mj[:] = frames.ned_to_mj(np.broadcast_to(np.asarray(heli_ned, dtype=float), (self.n, 3)))
 
     @property
     def direction_ned(self) -> np.ndarray:
@@ -93,17 +91,22 @@ class ForceHook:
             self._v = (d.ten_length, d.ten_velocity, d.site_xpos, d.xipos, d.xmat, d.qvel, d.xfrc_applied)
         return self._v
 
-    def _call_native(self, d: mujoco.MjData) -> None:
-        # Results go to preallocated buffers: `tension`, `direction_mj` are overwritten
-        # every physics step (copy them to keep them).
+    def kernel_args(self, d: mujoco.MjData) -> tuple:
+        """The arguments of `native.hook_kernel` for this MjData, in order (views and
+        preallocated buffers: the compiled run loop calls the kernel with them too)."""
         ten_length, ten_velocity, site_xpos, xipos, xmat, qvel, xfrc = self._views(d)
-        self._kernel(
+        return (
             ten_length, ten_velocity, self._cable_ids, site_xpos, self._attach, self._hooks,
             xipos, xmat, qvel, xfrc, self._heli_bodies, self._heli_qvel,
             self._pb, self._pq, self.L0, self.k, self.c, self.wind_payload_mj, self.wind_heli_mj,
             self._aero_on, self.heli_drag, self._drag_k, *self._table,
             self._tension_buf, self._damping, self._dir_buf, self._aero6,
-        )
+        )  # fmt: skip
+
+    def _call_native(self, d: mujoco.MjData) -> None:
+        # Results go to preallocated buffers: `tension`, `direction_mj` are overwritten
+        # every physics step (copy them to keep them).
+        self._kernel(*self.kernel_args(d))
         self.tension, self.direction_mj = self._tension_buf, self._dir_buf
         self.damping_tension = self._damping
 
