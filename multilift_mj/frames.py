@@ -210,3 +210,13 @@ def observe_mj(qpos: np.ndarray, qvel: np.ndarray, pq: int, pv: int, heli_q: np.
             hp[i, j] = d[j] * qpos[heli_q[i, j]]
             hv[i, j] = d[j] * qvel[heli_v[i, j]]
     return pos, vel, R, euler, omega, hp, hv
+
+
+@njit
+def ned_to_mj_into(src: np.ndarray, dst: np.ndarray) -> None:
+    """`ned_to_mj` into a preallocated array (compiled): src, dst contiguous (3,) or (N, 3).
+    Also MuJoCo → NED and FRD ↔ FLU (D is an involution)."""
+    a = src.reshape(src.size)
+    b = dst.reshape(dst.size)
+    for i in range(a.size):
+        b[i] = -a[i] if i % 3 else a[i]

@@ -72,6 +72,30 @@ def _clip_norm(v: np.ndarray, limit: float) -> np.ndarray:
     return out
 
 
+class NormalBlocks:
+    """Standard normals from `rng`, drawn in blocks of `block_steps` steps of `per_step`
+    numbers: the same sequence as one draw per step, in an array the compiled loop
+    reads too (`buf`, next index `pos[0]`)."""
+
+    def __init__(self, rng: np.random.Generator, per_step: int, block_steps: int = 1024) -> None:
+        self.rng = rng
+        self.per_step = int(per_step)
+        self.buf = np.empty(self.per_step * block_steps)
+        self.pos = np.array([self.buf.size], dtype=np.int64)  # empty: the first use draws
+
+    def ensure(self) -> None:
+        """Draw the next block when fewer than one step's numbers are left."""
+        if self.pos[0] + self.per_step > self.buf.size:
+            self.rng.standard_normal(out=self.buf)
+            self.pos[0] = 0
+
+    def take(self) -> np.ndarray:
+        self.ensure()
+        k = int(self.pos[0])
+        self.pos[0] = k + self.per_step
+        return self.buf[k : k + self.per_step]
+
+
 class ExitStatus(enum.Enum):
     """Why a run ended. Anything but COMPLETED means stability code 1."""
 
@@ -144,6 +168,7 @@ class Simulation:
         self.aero = make_aero(sc)
         self.wind = make_wind(sc, int(wind_ss.generate_state(1)[0]))
         self.noise_rng = np.random.default_rng(noise_ss)
+        self.cmd_noise = NormalBlocks(self.noise_rng, 4 * self.n)
         self.payload_ctrl = PayloadController(self.mass, self.J, sc.control, self.dt_c)
         self.allocator = CableForceAllocator(self.g, allocator_settings(sc))
         self.heli_ctrl = HelicopterController(self.n, sc.control, dt=self.dt_c)
@@ -160,7 +185,9 @@ class Simulation:
         self._qpos, self._qvel = self.data.qpos, self.data.qvel  # views, valid for the data's life
         tau = sc.control.formation_rate_tau_s
         self._rcg_diff = FilteredDerivative((self.n, 3), self.dt_c, tau) if tau > 0 else None
-        self._cmd_force_ned: np.ndarray | None = None
+        # Commanded cable forces (NED) of the previous step, for the "commanded" feed-forward.
+        self._cmd_force_ned = np.zeros((self.n, 3))
+        self._has_cmd_force = np.zeros(1, dtype=np.bool_)
         self.noise_on = sc.noise.enabled
         self._noise_std = np.array([math.radians(sc.noise.angle_std_deg)] * 3 + [sc.noise.thrust_std_N])
 
@@ -221,19 +248,31 @@ class Simulation:
         return _clip_norm(rate, FORMATION_RATE_LIMIT_MPS), _clip_norm(acc, FORMATION_ACC_LIMIT_MPS2)
 
     # --- one control step ----------------------------------------------------
+    # The compiled loop (fastloop.py) performs exactly these steps; keep them in step.
     def control(self, obs: Observation, des: DesiredState | None = None) -> dict[str, Any]:
         """One control step from an observation; writes d.ctrl. `des` = trajectory at obs.t."""
         if des is None:
             des = self.trajectory.sample(obs.t)
-        desired_frame = self.sc.control.formation_reference == "desired"
-        R_d = frames.euler_to_dcm_one(des.euler)
-        cmd = self.payload_ctrl.update(des, obs.payload, R_d if desired_frame else None)
+        cmd = self.control_top(obs, des)
         res = self.allocator.allocate(cmd.wrench_body, self.alpha)
+        return self.control_bottom(obs, des, cmd, res)
+
+    def desired_frame(self, des: DesiredState) -> np.ndarray | None:
+        """R_d (3,3) when the formation is built around the desired pose, else None."""
+        return frames.euler_to_dcm_one(des.euler) if self.sc.control.formation_reference == "desired" else None
+
+    def control_top(self, obs: Observation, des: DesiredState):
+        """Top layer: the payload wrench command (body frame)."""
+        return self.payload_ctrl.update(des, obs.payload, self.desired_frame(des))
+
+    def control_bottom(self, obs: Observation, des: DesiredState, cmd, res) -> dict[str, Any]:
+        """After the allocation: formation, helicopter inversion, lead, noise → d.ctrl."""
         self.payload_ctrl.hold_integrators = not res.feasible
         st = obs.payload
+        R_d = self.desired_frame(des)
         r_cg = cable_geometry(res.forces_body, self.g, self.sc.cable.length_m, self.k)[0]
         rate, acc = self._formation_rates(r_cg)
-        if desired_frame:
+        if R_d is not None:
             w_d = frames.euler_rates_to_body_rates(des.euler, des.euler_rate)
             wd_d = frames.euler_rates_to_body_rates(des.euler, des.euler_acc)
             ref = helicopter_reference(res.forces_body, self.g, self.sc.cable.length_m, self.k, des.pos, des.vel, R_d, w_d, des.acc, wd_d, rate, acc, r_cg)
@@ -244,19 +283,20 @@ class Simulation:
         if math.hypot(vh[0], vh[1]) > HEADING_HOLD_SPEED_MPS:
             self.heading[:] = math.atan2(vh[1], vh[0])
         v_air = obs.heli_vel - self.hook_wind_heli_ned
-        if self.sc.control.cable_force_feedforward == "measured" or self._cmd_force_ned is None:
+        if self.sc.control.cable_force_feedforward == "measured" or not self._has_cmd_force[0]:
             f_ff = obs.cable_force_ned
         else:
-            f_ff = self._cmd_force_ned
-        R_ref = R_d if desired_frame else st.R
-        self._cmd_force_ned = res.forces_body @ R_ref.T
+            f_ff = self._cmd_force_ned.copy()
+        R_ref = st.R if R_d is None else R_d
+        self._cmd_force_ned[:] = res.forces_body @ R_ref.T
+        self._has_cmd_force[0] = True
         hc = self.heli_ctrl.update(ref.pos, ref.vel, ref.acc, obs.heli_pos, obs.heli_vel, f_ff, v_air, self.heading)
         cmds = np.empty((self.n, 4))
         cmds[:, 0], cmds[:, 1], cmds[:, 2], cmds[:, 3] = hc.psi, hc.theta, hc.phi, hc.thrust
         if self.heli_ctrl.lead is not None:
             cmds = self.heli_ctrl.lead(cmds)
         if self.noise_on:
-            cmds = cmds + self.noise_rng.standard_normal(cmds.shape) * self._noise_std
+            cmds = cmds + self.cmd_noise.take().reshape(self.n, 4) * self._noise_std
         ctrl = self.data.ctrl
         ctrl[self.idx.servo_act] = cmds[:, :3]
         ctrl[self.idx.thrust_act] = cmds[:, 3]
@@ -324,25 +364,64 @@ class Simulation:
         return rec.finish(status, wall, fallback_steps)
 
     def _loop(self, rec, n_steps: int, progress) -> tuple[ExitStatus, int]:
-        d = self.data
-        status = ExitStatus.COMPLETED
         self._fallback_steps = 0
         for step in range(n_steps + 1):
-            obs, wind = self.begin_control_step()
-            des = self.trajectory.sample(obs.t)
-            status = self._check(obs, step, des)
-            if self._stop_requested and status is ExitStatus.COMPLETED:
-                status = ExitStatus.INTERRUPTED
-            if status is not ExitStatus.COMPLETED or step == n_steps:
-                rec.record(step, obs, None, wind)
-                break
+            status = self.python_step(rec, step, n_steps, progress)
+            if status is not None:
+                return status, self._fallback_steps
+            if step == 0 and n_steps > 1 and self.compiled_loop_available():
+                # Step 0 ran here (it starts every filter and the allocator); the rest
+                # runs compiled, handing single steps back when it needs Python.
+                from multilift_mj.fastloop import FastLoop
+
+                return FastLoop(self, rec, n_steps).run(progress), self._fallback_steps
+        return ExitStatus.COMPLETED, self._fallback_steps  # pragma: no cover - the last step returns
+
+    def python_step(self, rec, step: int, n_steps: int, progress) -> ExitStatus | None:
+        """One control step of the loop; returns the run's final status after the last
+        step or a failed check (the final sample is recorded), else None."""
+        obs, wind = self.begin_control_step()
+        des = self.trajectory.sample(obs.t)
+        status = self._check(obs, step, des)
+        if self._stop_requested and status is ExitStatus.COMPLETED:
+            status = ExitStatus.INTERRUPTED
+        if status is not ExitStatus.COMPLETED or step == n_steps:
+            rec.record(step, obs, None, wind)
+            return status
+        self.finish_step_from(rec, step, obs, des, wind, None, progress)
+        return None
+
+    def finish_step_from(self, rec, step: int, obs: Observation, des: DesiredState, wind: np.ndarray, cmd, progress) -> None:
+        """The rest of a control step after the check (and the top layer, if `cmd` is given)."""
+        if cmd is None:
             out = self.control(obs, des)
-            self._fallback_steps += not out["alloc"].feasible
-            rec.record(step, obs, out, wind)
-            self.finish_control_step(rec.track_physics)
-            if progress is not None:
-                progress(d.time)
-        return status, self._fallback_steps
+        else:
+            res = self.allocator.allocate(cmd.wrench_body, self.alpha)
+            out = self.control_bottom(obs, des, cmd, res)
+        self._fallback_steps += not out["alloc"].feasible
+        rec.record(step, obs, out, wind)
+        self.finish_control_step(rec.track_physics)
+        if progress is not None:
+            progress(self.data.time)
+
+    def compiled_loop_available(self) -> bool:
+        """Whether `fastloop` can run this simulation: numba present, the config asks for
+        it, and the controllers are this package's own, unpatched (a wrapped method — a
+        probe, a timer — needs the Python loop to see every call)."""
+        from multilift_mj.physics import native
+
+        if not (native.AVAILABLE and self.hook.native and self.sc.sim.compiled_loop):
+            return False
+        parts = ((self, Simulation, ("control", "control_top", "control_bottom", "observe", "begin_control_step", "prepare_control_step", "finish_control_step")),
+                 (self.payload_ctrl, PayloadController, ("update",)),
+                 (self.allocator, CableForceAllocator, ("allocate", "_relinearise")),
+                 (self.heli_ctrl, HelicopterController, ("update", "thrust_demand")),
+                 (self.trajectory, type(self.trajectory), ("sample",)),
+                 (self.wind, type(self.wind), ("sample", "helicopter_wind_ned")))  # fmt: skip
+        for obj, cls, methods in parts:
+            if type(obj) is not cls or any(m in vars(obj) for m in methods):
+                return False
+        return type(self).control is Simulation.control
 
     def _check(self, obs: Observation, step: int, des: DesiredState) -> ExitStatus:
         """Stability code 1 conditions (SPEC §5), every control step."""

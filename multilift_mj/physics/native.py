@@ -18,6 +18,31 @@ import numpy as np
 from multilift_mj.jit import AVAILABLE, njit  # noqa: F401  (AVAILABLE re-exported)
 
 
+def _mujoco_c_api():
+    """mj_step1/mj_step2 of the libmujoco the Python bindings loaded, callable from
+    compiled code with the `_address` of an MjModel and an MjData (resolved by symbol
+    name, so compiled functions that call them can be cached on disk). (None, None)
+    when numba or the shared library is not available."""
+    if not AVAILABLE:
+        return None, None
+    import glob
+    import os
+
+    import llvmlite.binding as llvm
+    import mujoco
+    from numba import types
+
+    libs = sorted(glob.glob(os.path.join(os.path.dirname(mujoco.__file__), "libmujoco*.so*")))
+    if not libs:  # pragma: no cover - other platforms' library names
+        return None, None
+    llvm.load_library_permanently(libs[0])
+    signature = types.void(types.uint64, types.uint64)  # (const mjModel*, mjData*)
+    return types.ExternalFunction("mj_step1", signature), types.ExternalFunction("mj_step2", signature)
+
+
+mj_step1, mj_step2 = _mujoco_c_api()
+
+
 @njit
 def hook_kernel(
     ten_length, ten_velocity, cable_ids, site_xpos, attach_ids, hook_ids, xipos, xmat, qvel, xfrc,
