@@ -1,0 +1,133 @@
+"""The compiled run loop (fastloop) against the readable Python loop (sim).
+
+Both perform the same control step with the same compiled kernels on the same state,
+so every recorded number must agree to round-off, whichever way a step went: the
+unconstrained allocation shortcut, ProxSuite for an active constraint (handed back
+to Python mid-step), the noise refills, a failed stability check, an interrupt.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import multilift_mj.fastloop as fl
+from multilift_mj.config import load_scenario
+from multilift_mj.physics import native
+from multilift_mj.sim import ExitStatus, Simulation
+
+pytestmark = pytest.mark.skipif(not native.AVAILABLE, reason="numba not available")
+
+
+def _run(sc, compiled: bool, progress=None):
+    sim = Simulation(sc.replace(**{"sim.compiled_loop": compiled}))
+    assert sim.compiled_loop_available() is compiled
+    return sim, sim.run(progress)
+
+
+def _codes(monkeypatch) -> list[int]:
+    """Record the compiled kernel's return codes."""
+    codes: list[int] = []
+    kernel = fl.FastLoop._kernel
+
+    def counting(self, step):
+        code = kernel(self, step)
+        codes.append(code)
+        return code
+
+    monkeypatch.setattr(fl.FastLoop, "_kernel", counting)
+    return codes
+
+
+def assert_same_run(a, b, scale_tol: float = 1e-10) -> None:
+    """Same keys, lengths, exit status; every array equal to round-off of its magnitude."""
+    assert a.status is b.status
+    assert a.timeseries.keys() == b.timeseries.keys()
+    for key, x in a.timeseries.items():
+        y = b.timeseries[key]
+        assert x.shape == y.shape, key
+        if x.dtype == bool:
+            assert np.array_equal(x, y), key
+            continue
+        scale = max(1.0, float(np.nanmax(np.abs(x)))) if np.isfinite(x).any() else 1.0
+        np.testing.assert_allclose(x, y, rtol=0, atol=scale_tol * scale, err_msg=key)
+    for key in ("max_tension_N", "min_tension_N", "max_pos_err_m", "max_att_err_deg", "min_separation_m", "stability_code", "allocation_fallback_steps", "sim_time_s"):
+        assert a.summary[key] == pytest.approx(b.summary[key], rel=1e-9, abs=1e-9), key
+
+
+def test_transport_equals_the_python_loop(monkeypatch):
+    """40 s of the 4-helicopter transport (climb, noise, turbulence, aero), thinned
+    recording: the whole run stays in the kernel but for the chunk returns and refills."""
+    codes = _codes(monkeypatch)
+    sc = load_scenario("transport_4heli").replace(**{"sim.duration_s": 40.0, "sim.record_every": 3})
+    _, fast = _run(sc, True)
+    _, slow = _run(sc, False)
+    assert_same_run(fast, slow)
+    assert fl.CODE_NEED_ALLOC not in codes and fl.CODE_REFILL in codes and codes.count(fl.CODE_CHUNK) == (40 * 50 - 1) // fl.CHUNK_STEPS
+    assert fast.summary["stability_code"] == 0.0
+
+
+def test_active_constraints_go_through_proxsuite(monkeypatch):
+    """Separation 44 m on a formation that is ~45 m apart: the separation rows bind in
+    gusts, so some steps need ProxSuite (Python) and the rest stay compiled."""
+    codes = _codes(monkeypatch)
+    sc = load_scenario("hover_mc_cable_angle").replace(**{"sim.duration_s": 20.0, "control.min_separation_m": 44.0})
+    _, fast = _run(sc, True)
+    _, slow = _run(sc, False)
+    assert_same_run(fast, slow)
+    assert codes.count(fl.CODE_NEED_ALLOC) > 50
+    assert fast.summary["stability_code"] == 0.0
+
+
+@pytest.mark.parametrize(
+    "overrides",
+    [
+        {"control.formation_reference": "measured", "control.cable_force_feedforward": "commanded"},
+        {"control.heli_lead_tau_s": 0.0, "control.formation_rate_tau_s": 0.0, "control.rate_filter_tau_s": 0.0},
+        {"noise.enabled": False, "aero.enabled": False, "wind.turbulence": False, "wind.speed_mps": 0.0},
+        {"helicopters.wind_on_drag": True, "helicopters.count": 3},
+    ],
+    ids=["measured-frame", "no-filters", "calm", "gusty-drag-N3"],
+)
+def test_options_equal_the_python_loop(overrides):
+    sc = load_scenario("hover_mc_cable_angle").replace(**{"sim.duration_s": 8.0, **overrides})
+    _, fast = _run(sc, True)
+    _, slow = _run(sc, False)
+    assert_same_run(fast, slow)
+
+
+def test_failed_check_and_interrupt_match():
+    """A tight position threshold fails mid-run (final sample from the kernel's
+    observation); an interrupt requested from the progress callback ends the run at
+    the next chunk boundary, the same step in both loops."""
+    sc = load_scenario("transport_4heli").replace(**{"sim.duration_s": 60.0, "stability.max_pos_err_m": 0.02})
+    _, fast = _run(sc, True)
+    _, slow = _run(sc, False)
+    assert fast.status is ExitStatus.POSITION_ERROR
+    assert_same_run(fast, slow)
+
+    sc = load_scenario("hover_mc_cable_angle").replace(**{"sim.duration_s": 30.0})
+    runs = []
+    for compiled in (True, False):
+        sim = Simulation(sc.replace(**{"sim.compiled_loop": compiled}))
+
+        def progress(t, sim=sim):
+            if t >= 9.99:
+                sim._stop_requested = True
+
+        runs.append(sim.run(progress))
+    assert runs[0].status is ExitStatus.INTERRUPTED
+    assert runs[0].summary["sim_time_s"] == pytest.approx(10.0, abs=0.03)
+    assert_same_run(*runs)
+
+
+def test_patched_controllers_use_the_python_loop():
+    """A probe on a layer (as analyze moment-response and bench install) must see every call."""
+    sim = Simulation(load_scenario("hover_mc_cable_angle").replace(**{"sim.duration_s": 1.0}))
+    assert sim.compiled_loop_available()
+    calls = []
+    update = sim.payload_ctrl.update
+    sim.payload_ctrl.update = lambda *a: calls.append(1) or update(*a)
+    assert not sim.compiled_loop_available()
+    sim.run()
+    assert len(calls) == 50
