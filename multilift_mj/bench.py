@@ -3,7 +3,17 @@
 Targets (on one core of the project's 2-core machine): end-to-end realtime factor
 ≥ 100 for transport_4heli with everything on; overhead ≤ 3× the physics-only floor;
 median allocation ≤ 30 µs; cost per simulated second growing no worse than
-linearly in N. Figures are medians of `repeats` runs in one process.
+linearly in N. Figures are medians of `repeats` runs in one process, after a warm-up
+run (numba loads or compiles its kernels once per installation).
+
+End-to-end figures are the compiled run loop (`fastloop`), what `multilift run` and
+sweeps use. Per-call figures time the Python entry points on the same run's inputs:
+`control_step_us_median` is `Simulation.control` (the readable loop's control step),
+`allocation_us_median` is `CableForceAllocator.allocate` as the loop calls it
+(linearisation refresh + unconstrained shortcut, ProxSuite when a constraint binds),
+`allocation_qp_us_median` the same wrenches with ProxSuite solving every call. The
+compiled loop's own cost per control step is `compiled_step_us_mean` (everything,
+physics included) and `overhead_us_per_control_step` (everything but the physics).
 """
 
 from __future__ import annotations
@@ -43,17 +53,26 @@ def _physics_only(sc) -> float:
     return time.perf_counter() - t0
 
 
-def _step_timings(sc, seconds: float = 20.0) -> tuple[float, float]:
-    """Median control-step and allocation times (µs) over a run of `seconds`."""
+def _step_timings(sc, seconds: float = 20.0) -> tuple[float, float, float]:
+    """Median control-step and allocation times (µs) over a run of `seconds` through
+    the Python loop, and the median of ProxSuite solving the same wrenches every call."""
+    import dataclasses
+
+    from multilift_mj.control.allocation import CableForceAllocator
+    from multilift_mj.sim import allocator_settings
+
     sim = Simulation(sc.replace(**{"sim.duration_s": seconds}))
     ctrl_t: list[float] = []
     alloc_t: list[float] = []
     control, allocate = sim.control, sim.allocator.allocate
 
+    wrenches: list[np.ndarray] = []
+
     def timed_alloc(*a, **k):
         t0 = time.perf_counter()
         r = allocate(*a, **k)
         alloc_t.append(time.perf_counter() - t0)
+        wrenches.append(np.array(a[0]))
         return r
 
     def timed_control(obs, des=None):
@@ -65,7 +84,13 @@ def _step_timings(sc, seconds: float = 20.0) -> tuple[float, float]:
     sim.allocator.allocate = timed_alloc
     sim.control = timed_control
     sim.run()
-    return statistics.median(ctrl_t) * 1e6, statistics.median(alloc_t) * 1e6
+    qp = CableForceAllocator(sim.g, dataclasses.replace(allocator_settings(sc), unconstrained_shortcut=False))
+    qp_t: list[float] = []
+    for w in wrenches:
+        t0 = time.perf_counter()
+        qp.allocate(w, sim.alpha)
+        qp_t.append(time.perf_counter() - t0)
+    return statistics.median(ctrl_t) * 1e6, statistics.median(alloc_t) * 1e6, statistics.median(qp_t) * 1e6
 
 
 def _reference_rtf(sc, seconds: float = 10.0) -> float:
@@ -91,11 +116,13 @@ def run_bench(repeats: int = 3, quick: bool = False) -> dict[str, Any]:
     duration = 30.0 if quick else None
     base = load_scenario("transport_4heli")
     sc = base if duration is None else base.replace(**{"sim.duration_s": duration})
+    _e2e(sc.replace(**{"sim.duration_s": 1.0}))  # warm-up: numba loads (or compiles) the loop
     runs = [_e2e(sc) for _ in range(repeats)]
     sim_s = runs[0][0]
     wall_e2e = statistics.median(w for _, w in runs)
     wall_phys = statistics.median(_physics_only(sc) for _ in range(repeats))
-    ctrl_us, alloc_us = _step_timings(sc, 10.0 if quick else 20.0)
+    ctrl_us, alloc_us, alloc_qp_us = _step_timings(sc, 10.0 if quick else 20.0)
+    n_ctrl = sim_s / sc.sim.control_dt_s
     per_n: dict[str, Any] = {}
     hover_s = 10.0 if quick else 30.0
     # Cost versus N: the 2000 kg hover Monte Carlo case (feasible for every N: the
@@ -116,14 +143,30 @@ def run_bench(repeats: int = 3, quick: bool = False) -> dict[str, Any]:
             "cable_length_m": L0,
             "stability_code": summary["stability_code"],
         }
+    # Growth against linear: (cost(N) / cost(3)) / (N / 3); ≤ 1 is no worse than linear.
+    c3 = per_n[str(N_VALUES[0])]["wall_per_sim_s"]
+    for n in N_VALUES:
+        per_n[str(n)]["cost_vs_linear_from_3"] = (per_n[str(n)]["wall_per_sim_s"] / c3) / (n / N_VALUES[0])
+    realtime = sim_s / wall_e2e
+    overhead = (wall_e2e / sim_s) / (wall_phys / sc.sim.duration_s)
+    phys_per_ctrl = wall_phys / (sc.sim.duration_s / sc.sim.control_dt_s)
     return {
-        "realtime_factor": sim_s / wall_e2e,
+        "realtime_factor": realtime,
         "physics_only_realtime_factor": sc.sim.duration_s / wall_phys,
-        "overhead_ratio": (wall_e2e / sim_s) / (wall_phys / sc.sim.duration_s),
+        "overhead_ratio": overhead,
         "control_step_us_median": ctrl_us,
         "allocation_us_median": alloc_us,
+        "allocation_qp_us_median": alloc_qp_us,
+        "compiled_step_us_mean": wall_e2e / n_ctrl * 1e6,
+        "overhead_us_per_control_step": (wall_e2e / n_ctrl - phys_per_ctrl) * 1e6,
         "reference_realtime_factor": _reference_rtf(sc, 5.0 if quick else 20.0),
         "per_n": per_n,
+        "targets_met": {
+            "realtime_factor>=100": realtime >= 100.0,
+            "overhead_ratio<=3": overhead <= 3.0,
+            "allocation_us_median<=30": alloc_us <= 30.0,
+            "per_n_no_worse_than_linear": all(v["cost_vs_linear_from_3"] <= 1.0 for v in per_n.values()),
+        },
         "sim_time_s": sim_s,
         "repeats": repeats,
         "physics_dt_s": sc.sim.physics_dt_s,
