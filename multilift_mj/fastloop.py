@@ -42,7 +42,8 @@ from multilift_mj.control.trajectory import DesiredState, sample_into
 from multilift_mj.jit import njit
 from multilift_mj.physics.native import hook_kernel, mj_step1, mj_step2
 from multilift_mj.physics.wind import _NOISE_POS, _wind_sample
-from multilift_mj.sim import _errors
+from multilift_mj.recorder import track_extremes
+from multilift_mj.sim import _clip_norm, _errors
 
 #: Control steps between returns to Python (progress, Ctrl-C): 5 s of simulated time.
 CHUNK_STEPS = 250
@@ -63,60 +64,6 @@ def _hook(h, wind_p_mj, wind_h_mj):
         wind_p_mj, wind_h_mj, h[19], h[20], h[21], h[22], h[23], h[24], h[25], h[26], h[27], h[28], h[29], h[30],
         h[31], h[32], h[33], h[34], h[35], h[36],
     )  # fmt: skip
-
-
-@njit
-def _track(t, tension, t_loss, max_t, min_t):
-    """Recorder.track_physics: per-physics-step tension extremes (NaN propagates)."""
-    for i in range(tension.shape[0]):
-        x = tension[i]
-        if x > max_t[i] or x != x:
-            max_t[i] = x
-        if t > t_loss and (x < min_t[i] or x != x):
-            min_t[i] = x
-
-
-@njit
-def _allocate(w, a, forces):
-    """The allocator's common case: relinearise if the previous answer moved, then the
-    unconstrained shortcut. Writes `forces` (N, 3) N and returns True, or returns False
-    (Python's `allocate` must answer: a constraint is active or a fallback is needed)."""
-    (flags, F_lin, F_ref, ref_tol2, rel_tol2, dirs0_bias, ca_sw, e2_ratio, Rblk, null, pinv_neg, B, H, Qw_neg, K,
-     sep, tmin_hat, c_len, c_k, g_scaled, dg_bias, pairs, R, rhs, n_tension, rows_per_cable, pinv, K_full, RK,
-     F_sol, t_max) = a  # fmt: skip
-    s = 0.0
-    for j in range(6):
-        s += w[j] * w[j]
-    if not math.isfinite(s) or not flags[al.FLAG_HAS_PREV] or flags[al.FLAG_OUT_OF_REACH]:
-        return False
-    if not (flags[al.FLAG_LIN_VALID] and al._linearisation_is_current(F_lin, F_ref, ref_tol2)):
-        ok = al._relinearise_kernel(F_lin, dirs0_bias, ca_sw, e2_ratio, Rblk, null, pinv_neg, B, H, Qw_neg, K,
-                                    sep, tmin_hat, c_len, c_k, g_scaled, dg_bias, pairs, R, rhs, n_tension)  # fmt: skip
-        # = CableForceAllocator._finish_relinearise (the shortcut setting is on here)
-        flags[al.FLAG_SHORTCUT_OK] = ok
-        if ok:
-            al._shortcut_map(null, K, pinv, R, n_tension, rows_per_cable, pairs, K_full, RK)
-        n = F_lin.shape[0]
-        for i in range(n):
-            t2 = 0.0
-            for j in range(3):
-                F_ref[i, j] = F_lin[i, j]
-                t2 += F_lin[i, j] * F_lin[i, j]
-            ref_tol2[i] = t2 * rel_tol2
-        flags[al.FLAG_LIN_VALID] = 1
-        flags[al.FLAG_QP_DATA_STALE] = 1
-    if not (flags[al.FLAG_SHORTCUT_OK] and al._try_shortcut(RK, rhs, K_full, w, F_sol)):
-        return False
-    # = CableForceAllocator._finish with status OK
-    n = F_lin.shape[0]
-    for i in range(n):
-        for j in range(3):
-            F_lin[i, j] = F_sol[3 * i + j]
-            forces[i, j] = F_sol[3 * i + j] * t_max
-    flags[al.FLAG_QP_WARM] = flags[al.FLAG_QP_WARM_NEXT]
-    flags[al.FLAG_QP_WARM_NEXT] = 0
-    flags[al.FLAG_OUT_OF_REACH] = 0
-    return True
 
 
 @njit
@@ -144,17 +91,6 @@ def _scratch_cmd(scr, force, moment, wrench, acc, wdot):
 
 
 @njit
-def _clip_rows(v, limit):
-    """sim._clip_norm: rows of (N, 3) scaled down to at most `limit` in norm."""
-    out = v.copy()
-    for i in range(v.shape[0]):
-        nrm = math.sqrt(v[i, 0] ** 2 + v[i, 1] ** 2 + v[i, 2] ** 2)
-        if nrm > limit:
-            out[i] *= limit / nrm
-    return out
-
-
-@njit
 def _run_steps(mj, hk, wd, tr, pc, ac, fm, hc, nz, rc, stab, scr, istate, fstate):  # pragma: no cover - compiled
     """Control steps from istate[I_STEP] on, until a return code (module docstring)."""
     (m_ptr, d_ptr, qpos, qvel, ctrl, warning, pq, pv, heli_q, heli_v, servo_act, thrust_act, n_sub, h_phys, dt) = mj
@@ -164,7 +100,7 @@ def _run_steps(mj, hk, wd, tr, pc, ac, fm, hc, nz, rc, stab, scr, istate, fstate
     (kind, tparams) = tr
     (max_pos, max_att_deg, t_loss) = stab
     (mass, J, gains, vel_f, omega_f, int_p, int_a, rate_alpha, hold, desired_frame) = pc
-    (alpha_shortcut, aargs) = ac
+    (alloc_on, aargs) = ac
     (g, L0, kc, rcg_on, rcg_prev, rcg_rate, rcg_acc, rcg_a, no_angle, rate_lim, acc_lim, heading, hold_speed) = fm
     (m_h, kp_h, kd_h, max_tilt, half_rho_fe, lead_on, c1, c2, lead_prev, lead_rate, lead_acc, lead_a, lead_angle,
      measured_ff, cmd_force, has_cmd_force) = hc  # fmt: skip
@@ -232,7 +168,7 @@ def _run_steps(mj, hk, wd, tr, pc, ac, fm, hc, nz, rc, stab, scr, istate, fstate
             mass, J, kp_p, kd_p, ki_p, kp_a, kd_a, ki_a, lim_p, lim_a,
         )  # fmt: skip
         # ---- allocation (Python answers what the shortcut cannot) ----
-        if not (alpha_shortcut and _allocate(wrench, aargs, forces)):
+        if not (alloc_on and al.compiled_allocate(wrench, aargs, forces)):
             _scratch_obs(scr, pos, vel, R, euler, omega, hpos, hvel, wind, des)
             _scratch_cmd(scr, force, moment, wrench, acc_cmd, wdot_cmd)
             return CODE_NEED_ALLOC
@@ -241,8 +177,8 @@ def _run_steps(mj, hk, wd, tr, pc, ac, fm, hc, nz, rc, stab, scr, istate, fstate
         r_cg = cable_geometry(forces, g, L0, kc)[0]
         if rcg_on:
             filtered_derivative_update(r_cg, rcg_prev, rcg_rate, rcg_acc, rcg_a, dt, no_angle)
-            rate = _clip_rows(rcg_rate, rate_lim)
-            racc = _clip_rows(rcg_acc, acc_lim)
+            rate = _clip_norm(rcg_rate, rate_lim)
+            racc = _clip_norm(rcg_acc, acc_lim)
         else:
             rate = zeros_n3
             racc = zeros_n3
@@ -290,7 +226,7 @@ def _run_steps(mj, hk, wd, tr, pc, ac, fm, hc, nz, rc, stab, scr, istate, fstate
                 ctrl[servo_act[i, j]] = cmds[i, j]
             ctrl[thrust_act[i]] = cmds[i, 3]
         # ---- Recorder.record ----
-        _track(t, tension, t_loss, max_t, min_t)
+        track_extremes(t, tension, t_loss, max_t, min_t)
         if step % every == 0:
             k = istate[I_REC_K]
             b_t[k] = t
@@ -322,7 +258,7 @@ def _run_steps(mj, hk, wd, tr, pc, ac, fm, hc, nz, rc, stab, scr, istate, fstate
         for _ in range(n_sub - 1):
             mj_step1(m_ptr, d_ptr)
             _hook(hargs, wind_p_mj, wind_h_mj)
-            _track(t, tension_buf, t_loss, max_t, min_t)
+            track_extremes(t, tension_buf, t_loss, max_t, min_t)
             mj_step2(m_ptr, d_ptr)
             t += h_phys
         fstate[0] = t
@@ -360,13 +296,7 @@ class FastLoop:
         desired = sc.control.formation_reference == "desired"
         self.pc = (pc.m, pc.J, gains, pc.vel_f, pc.omega_f, pc.int_p, pc.int_a, float(pc.rate_alpha), pc.hold, desired)
         a = sim.allocator
-        shortcut = bool(a.settings.unconstrained_shortcut and a._alpha == sim.alpha)
-        self.ac = (shortcut, (
-            a._flags, a._F_lin, a._F_ref, a._ref_tol2, a.settings.relinearisation_tol**2, a._dirs0_bias, a._ca_sw,
-            a._e2_ratio, a._Rblk, a._null, a._pinv_neg, a._B, a._H, a._Qw_neg, a._K, a._sep, a._tmin_hat, a._c_len,
-            a._c_k, a._g_scaled, a._dg_bias, a._pairs, a._R, a._rhs, a._n_tension, a._rows_per_cable, a._pinv,
-            a._K_full, a._RK, a._F_sol, a._t_max,
-        ))  # fmt: skip
+        self.ac = (a._alpha == sim.alpha, a.kernel_args())
         from multilift_mj.sim import FORMATION_ACC_LIMIT_MPS2, FORMATION_RATE_LIMIT_MPS, HEADING_HOLD_SPEED_MPS
 
         rd = sim._rcg_diff

@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from multilift_mj import frames
+from multilift_mj.jit import njit
 from multilift_mj.model import model_xml
 
 if TYPE_CHECKING:
@@ -29,6 +30,17 @@ TIMESERIES_KEYS = (
     "wind",
     "qpos",
 )
+
+
+@njit
+def track_extremes(t: float, tension: np.ndarray, t_loss: float, max_t: np.ndarray, min_t: np.ndarray) -> None:
+    """Running per-cable tension maxima, and minima after t_loss (NaN propagates)."""
+    for i in range(tension.shape[0]):
+        x = tension[i]
+        if x > max_t[i] or x != x:
+            max_t[i] = x
+        if t > t_loss and (x < min_t[i] or x != x):
+            min_t[i] = x
 
 
 class Recorder:
@@ -66,9 +78,7 @@ class Recorder:
 
     def track_physics(self, t: float, tension: np.ndarray) -> None:
         """Per-physics-step tension extremes (a slack cable between control steps counts)."""
-        np.maximum(self.max_tension, tension, out=self.max_tension)
-        if t > self.t_loss:
-            np.minimum(self.min_tension, tension, out=self.min_tension)
+        track_extremes(t, tension, self.t_loss, self.max_tension, self.min_tension)
 
     def record(self, step: int, obs: "Observation", out: dict[str, Any] | None, wind: np.ndarray) -> None:
         """Record control step `step` if it falls on the recording grid (every

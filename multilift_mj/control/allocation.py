@@ -566,6 +566,57 @@ def _try_shortcut(RK, rhs, K_full, w, F_sol):
     return True
 
 
+
+@njit
+def _refresh_linearisation(a) -> None:
+    """`CableForceAllocator._relinearise` on its `kernel_args`: the kernel above, then the
+    shortcut map K_full, RK (if H was positive definite) and the new reference point."""
+    (flags, F_lin, F_ref, ref_tol2, rel_tol2, dirs0_bias, ca_sw, e2_ratio, Rblk, null, pinv_neg, B, H, Qw_neg, K,
+     sep, tmin_hat, c_len, c_k, g_scaled, dg_bias, pairs, R, rhs, n_tension, rows_per_cable, pinv, K_full, RK,
+     F_sol, t_max, shortcut) = a  # fmt: skip
+    ok = _relinearise_kernel(F_lin, dirs0_bias, ca_sw, e2_ratio, Rblk, null, pinv_neg, B, H, Qw_neg, K,
+                             sep, tmin_hat, c_len, c_k, g_scaled, dg_bias, pairs, R, rhs, n_tension)  # fmt: skip
+    flags[FLAG_SHORTCUT_OK] = ok
+    if ok and shortcut:
+        _shortcut_map(null, K, pinv, R, n_tension, rows_per_cable, pairs, K_full, RK)
+    for i in range(F_lin.shape[0]):
+        t2 = 0.0
+        for j in range(3):
+            F_ref[i, j] = F_lin[i, j]
+            t2 += F_lin[i, j] * F_lin[i, j]
+        ref_tol2[i] = t2 * rel_tol2
+    flags[FLAG_LIN_VALID] = 1
+    flags[FLAG_QP_DATA_STALE] = 1
+
+
+@njit
+def compiled_allocate(w, a, forces) -> bool:
+    """`CableForceAllocator.allocate` (on its `kernel_args`) where it needs no solver: the
+    linearisation refreshed if the previous answer moved, then the unconstrained
+    shortcut. Writes `forces` (N, 3) N and returns True, or returns False without an
+    answer (a constraint binds, a fallback is active, a non-finite wrench, no previous
+    answer): then `allocate` must run. The caller checks that the cable angle is the
+    allocator's current one."""
+    flags, F_lin, F_ref, ref_tol2, K_full, RK, rhs, F_sol, t_max, shortcut = a[0], a[1], a[2], a[3], a[27], a[28], a[23], a[29], a[30], a[31]
+    s = 0.0
+    for j in range(6):
+        s += w[j] * w[j]
+    if not (shortcut and math.isfinite(s)) or not flags[FLAG_HAS_PREV] or flags[FLAG_OUT_OF_REACH]:
+        return False
+    if not (flags[FLAG_LIN_VALID] and _linearisation_is_current(F_lin, F_ref, ref_tol2)):
+        _refresh_linearisation(a)
+    if not (flags[FLAG_SHORTCUT_OK] and _try_shortcut(RK, rhs, K_full, w, F_sol)):
+        return False
+    # = CableForceAllocator._finish with status OK
+    for i in range(F_lin.shape[0]):
+        for j in range(3):
+            F_lin[i, j] = F_sol[3 * i + j]
+            forces[i, j] = F_sol[3 * i + j] * t_max
+    flags[FLAG_QP_WARM] = flags[FLAG_QP_WARM_NEXT]
+    flags[FLAG_QP_WARM_NEXT] = 0
+    flags[FLAG_OUT_OF_REACH] = 0
+    return True
+
 class _PersistentQP:
     """One ProxSuite dense QP kept for the allocator's lifetime, with its warm-start state.
 
@@ -764,25 +815,23 @@ class CableForceAllocator:
         self._lin_valid = False
         self._ls_needs_init = True
 
+    def kernel_args(self) -> tuple:
+        """The allocator's arrays and constants for `_refresh_linearisation` and
+        `compiled_allocate`, in order (valid until the cable angle changes)."""
+        if getattr(self, "_kernel_args_alpha", None) != self._alpha:
+            self._kernel_args = (
+                self._flags, self._F_lin, self._F_ref, self._ref_tol2, self.settings.relinearisation_tol**2,
+                self._dirs0_bias, self._ca_sw, self._e2_ratio, self._Rblk, self._null, self._pinv_neg, self._B,
+                self._H, self._Qw_neg, self._K, self._sep, self._tmin_hat, self._c_len, self._c_k, self._g_scaled,
+                self._dg_bias, self._pairs, self._R, self._rhs, self._n_tension, self._rows_per_cable, self._pinv,
+                self._K_full, self._RK, self._F_sol, self._t_max, bool(self.settings.unconstrained_shortcut),
+            )  # fmt: skip
+            self._kernel_args_alpha = self._alpha
+        return self._kernel_args
+
     def _relinearise(self) -> None:
         """Rebuild the angle rows, H, the separation rows and the map K at the previous answer."""
-        ok = _relinearise_kernel(
-            self._F_lin, self._dirs0_bias, self._ca_sw, self._e2_ratio, self._Rblk, self._null, self._pinv_neg,
-            self._B, self._H, self._Qw_neg, self._K, self._sep, self._tmin_hat, self._c_len, self._c_k,
-            self._g_scaled, self._dg_bias, self._pairs, self._R, self._rhs, self._n_tension,
-        )  # fmt: skip
-        self._finish_relinearise(ok)
-
-    def _finish_relinearise(self, ok: bool) -> None:
-        """What follows the kernel (the compiled loop does the same with `_flags`)."""
-        self._shortcut_ok = ok
-        if ok and self.settings.unconstrained_shortcut:
-            _shortcut_map(self._null, self._K, self._pinv, self._R, self._n_tension, self._rows_per_cable, self._pairs, self._K_full, self._RK)
-        self._F_ref[:] = self._F_lin
-        np.einsum("ij,ij->i", self._F_lin, self._F_lin, out=self._ref_tol2)
-        self._ref_tol2 *= self.settings.relinearisation_tol**2
-        self._lin_valid = True
-        self._qp_data_stale = True
+        _refresh_linearisation(self.kernel_args())
 
     def _linearisation_current(self) -> bool:
         """Whether every cable of the previous answer is within the relative tolerance of F_ref."""
