@@ -84,7 +84,7 @@ def _step_timings(sc, seconds: float = 20.0) -> tuple[float, float, float]:
     sim.allocator.allocate = timed_alloc
     sim.control = timed_control
     sim.run()
-    qp = CableForceAllocator(sim.g, dataclasses.replace(allocator_settings(sc), unconstrained_shortcut=False))
+    qp = CableForceAllocator(sim.g, dataclasses.replace(allocator_settings(sc), unconstrained_shortcut=False, active_set_shortcut=False))
     qp_t: list[float] = []
     for w in wrenches:
         t0 = time.perf_counter()

@@ -276,6 +276,30 @@ def test_shortcut_and_proxsuite_every_call_agree() -> None:
         assert np.abs(a.forces_body - b.forces_body).max() <= 2e-3 * np.abs(b.forces_body).max()
 
 
+def test_active_set_certificate_is_the_qp_optimum() -> None:
+    """A binding sequence (10 t on four cables: tension facets active): after one
+    ProxSuite solve the remembered active set answers the next calls without ProxSuite
+    (iterations 0), equal to ProxSuite-every-call to its tolerance, inside every row."""
+    g = attachment_points(4)
+    cert = CableForceAllocator(g, AllocatorSettings())
+    strict = CableForceAllocator(g, AllocatorSettings(active_set_shortcut=False))
+    rng = np.random.default_rng(5)
+    w0 = hover_wrench(10000.0)
+    certified = 0
+    for k in range(40):
+        w = w0 * (1.0 + 0.002 * rng.standard_normal(6))
+        a, b = cert.allocate(w, ALPHA_37), strict.allocate(w, ALPHA_37)
+        assert a.status == b.status == "ok"
+        assert b.iterations > 0  # a constraint binds on every call
+        certified += a.iterations == 0
+        np.testing.assert_allclose(a.forces_body, b.forces_body, rtol=0, atol=1e-5 * CABLE_TENSION_MAX_N)
+        F_hat = a.forces_body.reshape(-1) / CABLE_TENSION_MAX_N
+        # certified: to round-off; ProxSuite: to its tolerance (eps_abs 1e-9 of T_max)
+        assert np.all(cert._R @ F_hat <= cert._rhs + (1e-11 if a.iterations == 0 else 2e-9))
+        np.testing.assert_allclose(a.wrench_achieved, w, rtol=0, atol=1e-9 * np.abs(w).max())
+    assert certified >= 30
+
+
 def test_warm_started_identical_calls_repeat_and_reset_reproduces() -> None:
     g = attachment_points(6)
     settings = AllocatorSettings(cable_length_m=65.0)

@@ -58,7 +58,11 @@ wrench, ``F̂ = K w``; K, and the constraint rows mapped through it, are rebuilt
 when the previous answer has moved by more than ``relinearisation_tol`` since the last
 rebuild. With ``unconstrained_shortcut`` that map is tried first and returned when it
 meets every row — it then *is* the QP's unique optimum (KKT with all multipliers
-zero) — so ProxSuite runs only when some constraint is active.
+zero). With ``active_set_shortcut`` the rows ProxSuite last found active are tried
+next: the optimum with those rows as equalities (one small Cholesky solve), returned
+only when it meets every row and its multipliers are ≥ 0 — the KKT conditions of the
+whole QP, so again its unique optimum, to round-off instead of ProxSuite's tolerance.
+ProxSuite runs when neither certificate holds (the active set changed, or a fallback).
 
 Fallbacks (never an exception, never a NaN in the loop; ``feasible`` is False for all):
 
@@ -174,6 +178,9 @@ class AllocatorSettings:
       then runs) at about 10⁴ iterations per solve instead of ProxSuite's 1.5·10⁷.
     - ``unconstrained_shortcut = True``: see the module docstring. Off: ProxSuite
       solves every call (same answers to its tolerance, several times slower).
+    - ``active_set_shortcut = True``: see the module docstring (needs the
+      unconstrained shortcut's map). Off: ProxSuite solves every call in which a
+      constraint binds (~200 µs instead of a few).
     - ``relinearisation_tol = 1e-3``: the linearisation (azimuths, H, separation
       hyperplanes, the map K) is rebuilt when some cable force of the previous answer
       has moved by more than this fraction of its magnitude since the last rebuild;
@@ -203,6 +210,7 @@ class AllocatorSettings:
     max_iter: int = 100
     max_iter_in: int = 100
     unconstrained_shortcut: bool = True
+    active_set_shortcut: bool = True
     relinearisation_tol: float = 1e-3
 
     def __post_init__(self) -> None:
@@ -573,7 +581,7 @@ def _refresh_linearisation(a) -> None:
     shortcut map K_full, RK (if H was positive definite) and the new reference point."""
     (flags, F_lin, F_ref, ref_tol2, rel_tol2, dirs0_bias, ca_sw, e2_ratio, Rblk, null, pinv_neg, B, H, Qw_neg, K,
      sep, tmin_hat, c_len, c_k, g_scaled, dg_bias, pairs, R, rhs, n_tension, rows_per_cable, pinv, K_full, RK,
-     F_sol, t_max, shortcut) = a  # fmt: skip
+     F_sol, t_max, shortcut, active, n_active, active_on) = a  # fmt: skip
     ok = _relinearise_kernel(F_lin, dirs0_bias, ca_sw, e2_ratio, Rblk, null, pinv_neg, B, H, Qw_neg, K,
                              sep, tmin_hat, c_len, c_k, g_scaled, dg_bias, pairs, R, rhs, n_tension)  # fmt: skip
     flags[FLAG_SHORTCUT_OK] = ok
@@ -588,6 +596,119 @@ def _refresh_linearisation(a) -> None:
     flags[FLAG_LIN_VALID] = 1
     flags[FLAG_QP_DATA_STALE] = 1
 
+
+
+#: Tolerances of the active-set certificate (forces scaled by T_max, so 2.7e-8 N): a
+#: multiplier may be this negative, a row this far over its bound (the rows already
+#: sit _BOUND_MARGIN inside the hard limits), without losing the certificate.
+_KKT_TOL = 1e-12
+
+
+@njit
+def _row_times(R, row, n_tension, rows_per_cable, pairs, x):
+    """R[row] @ x for a stacked (3N,) vector x, using the row's sparsity."""
+    if row < n_tension:
+        i = row // rows_per_cable
+        return R[row, 3 * i] * x[3 * i] + R[row, 3 * i + 1] * x[3 * i + 1] + R[row, 3 * i + 2] * x[3 * i + 2]
+    i, j = pairs[row - n_tension, 0], pairs[row - n_tension, 1]
+    return (R[row, 3 * i] * x[3 * i] + R[row, 3 * i + 1] * x[3 * i + 1] + R[row, 3 * i + 2] * x[3 * i + 2]
+            + R[row, 3 * j] * x[3 * j] + R[row, 3 * j + 1] * x[3 * j + 1] + R[row, 3 * j + 2] * x[3 * j + 2])  # fmt: skip
+
+
+@njit
+def _try_active_set(w, a) -> bool:
+    """The QP's optimum if the remembered active rows are its active set: solve
+    H f + C_Aᵀλ = −q, C_A f = u_A (C = R Ñ, u = rhs − R F̂_LN, q = −Qw_neg w), then
+    certify λ ≥ 0 and R F̂ ≤ rhs for every row (KKT of the whole QP). Writes F̂ into
+    F_sol and returns True, else returns False (nothing certified)."""
+    null, pinv, K, R, rhs, n_tension, rows_per_cable, pairs, F_sol, H = a[9], a[26], a[14], a[22], a[23], a[24], a[25], a[21], a[29], a[12]
+    active, n_active, enabled = a[32], a[33], a[34]  # rows, most important first
+    m = n_active[0]
+    if not enabled or m == 0:
+        return False
+    n3, nf = null.shape
+    F_ln = np.empty(n3)
+    for r in range(n3):
+        F_ln[r] = pinv[r, 0] * w[0] + pinv[r, 1] * w[1] + pinv[r, 2] * w[2] + pinv[r, 3] * w[3] + pinv[r, 4] * w[4] + pinv[r, 5] * w[5]
+    f0 = np.empty(nf)
+    for c in range(nf):
+        f0[c] = K[c, 0] * w[0] + K[c, 1] * w[1] + K[c, 2] * w[2] + K[c, 3] * w[3] + K[c, 4] * w[4] + K[c, 5] * w[5]
+    # C_A (m, nf) and u_A: rows of R mapped through Ñ.
+    CA_T = np.empty((nf, m))
+    rhs_l = np.empty((m, 1))
+    col = np.empty(n3)
+    for q in range(m):
+        row = active[q]
+        for c in range(nf):
+            for r in range(n3):
+                col[r] = null[r, c]
+            CA_T[c, q] = _row_times(R, row, n_tension, rows_per_cable, pairs, col)
+        u_r = rhs[row] - _row_times(R, row, n_tension, rows_per_cable, pairs, F_ln)
+        t = -u_r
+        for c in range(nf):
+            t += CA_T[c, q] * f0[c]
+        rhs_l[q, 0] = t  # C_A f0 − u_A
+    Y = np.empty((nf, m))  # H⁻¹ C_Aᵀ
+    if not _cholesky_solve(H, CA_T, Y):
+        return False
+    S = np.empty((m, m))
+    for p in range(m):
+        for q in range(m):
+            t = 0.0
+            for c in range(nf):
+                t += CA_T[c, p] * Y[c, q]
+            S[p, q] = t
+    # Degenerate vertices (more active rows than independent ones, e.g. two facets of
+    # each cable's polyhedron at once) are common: keep a linearly independent subset,
+    # in the remembered order (largest multiplier first), by a Cholesky of S that
+    # skips rows with a vanishing pivot. The skipped rows get multiplier 0 and are
+    # checked like every other row below.
+    L = np.zeros((m, m))
+    sel = np.empty(m, dtype=np.int64)
+    k = 0
+    for q in range(m):
+        for p in range(k):
+            t = S[sel[p], q]
+            for r in range(p):
+                t -= L[p, r] * L[k, r]
+            L[k, p] = t / L[p, p]
+        d = S[q, q]
+        for r in range(k):
+            d -= L[k, r] * L[k, r]
+        if d > 1e-10 * S[q, q] and d > 0.0:
+            L[k, k] = math.sqrt(d)
+            sel[k] = q
+            k += 1
+        else:
+            for r in range(k):
+                L[k, r] = 0.0
+    lam = np.empty(k)
+    for p in range(k):  # L L^T λ = (C_A f0 − u_A)[sel]
+        t = rhs_l[sel[p], 0]
+        for r in range(p):
+            t -= L[p, r] * lam[r]
+        lam[p] = t / L[p, p]
+    for p in range(k - 1, -1, -1):
+        t = lam[p]
+        for r in range(p + 1, k):
+            t -= L[r, p] * lam[r]
+        lam[p] = t / L[p, p]
+    for p in range(k):
+        if lam[p] < -_KKT_TOL:
+            return False
+    f = f0.copy()
+    for c in range(nf):
+        for p in range(k):
+            f[c] -= Y[c, sel[p]] * lam[p]
+    F = F_ln.copy()
+    for r in range(n3):
+        for c in range(nf):
+            F[r] += null[r, c] * f[c]
+    for row in range(R.shape[0]):
+        if not _row_times(R, row, n_tension, rows_per_cable, pairs, F) <= rhs[row] + _KKT_TOL:
+            return False
+    F_sol[:] = F
+    return True
 
 @njit
 def compiled_allocate(w, a, forces) -> bool:
@@ -605,7 +726,7 @@ def compiled_allocate(w, a, forces) -> bool:
         return False
     if not (flags[FLAG_LIN_VALID] and _linearisation_is_current(F_lin, F_ref, ref_tol2)):
         _refresh_linearisation(a)
-    if not (flags[FLAG_SHORTCUT_OK] and _try_shortcut(RK, rhs, K_full, w, F_sol)):
+    if not (flags[FLAG_SHORTCUT_OK] and (_try_shortcut(RK, rhs, K_full, w, F_sol) or _try_active_set(w, a))):
         return False
     # = CableForceAllocator._finish with status OK
     for i in range(F_lin.shape[0]):
@@ -773,6 +894,8 @@ class CableForceAllocator:
         self._dirs0_bias = _AZIMUTH_BIAS * self._dirs0
 
         self._K = np.zeros((nf, 6))  # H⁻¹ Qw_neg: unconstrained f = K w
+        self._active = np.zeros(2 * nf, dtype=np.int64)  # rows ProxSuite last found active
+        self._n_active = np.zeros(1, dtype=np.int64)
         self._pairs = np.ascontiguousarray(np.column_stack(np.triu_indices(n, 1)), dtype=np.int64)
         self._rows_per_cable = self._polyhedron[0].shape[0] + 1
 
@@ -790,6 +913,7 @@ class CableForceAllocator:
         self._qp_data_stale = True
         self._qp_warm = self._qp_warm_next = False
         self._out_of_reach = False
+        self._n_active[0] = 0
         self._ls_residual = math.inf
         self._qp_ls = _PersistentQP(3 * self.n_cables, self._n_tension, self.settings.least_squares_eps_abs, self.settings)
         self._ls_needs_init = True
@@ -814,6 +938,7 @@ class CableForceAllocator:
         self._alpha = alpha
         self._lin_valid = False
         self._ls_needs_init = True
+        self._n_active[0] = 0
 
     def kernel_args(self) -> tuple:
         """The allocator's arrays and constants for `_refresh_linearisation` and
@@ -825,6 +950,7 @@ class CableForceAllocator:
                 self._H, self._Qw_neg, self._K, self._sep, self._tmin_hat, self._c_len, self._c_k, self._g_scaled,
                 self._dg_bias, self._pairs, self._R, self._rhs, self._n_tension, self._rows_per_cable, self._pinv,
                 self._K_full, self._RK, self._F_sol, self._t_max, bool(self.settings.unconstrained_shortcut),
+                self._active, self._n_active, bool(self.settings.unconstrained_shortcut and self.settings.active_set_shortcut),
             )  # fmt: skip
             self._kernel_args_alpha = self._alpha
         return self._kernel_args
@@ -873,8 +999,9 @@ class CableForceAllocator:
             if not ls_ok:
                 return self._finish(self._clipped_least_norm_of(w), AllocationStatus.CLIPPED_LEAST_NORM, iterations)
 
-        if self._shortcut_ok and self.settings.unconstrained_shortcut and _try_shortcut(self._RK, self._rhs, self._K_full, w, self._F_sol):
-            return self._finish(self._F_sol3, AllocationStatus.OK, 0)
+        if self._shortcut_ok and self.settings.unconstrained_shortcut:
+            if _try_shortcut(self._RK, self._rhs, self._K_full, w, self._F_sol) or _try_active_set(w, self.kernel_args()):
+                return self._finish(self._F_sol3, AllocationStatus.OK, 0)
 
         # ---- ProxSuite on f: C = R Ñ, u = rhs − R F̂_LN, q = Bᵀ b ----
         np.dot(self._pinv, w, out=self._F_ln)
@@ -900,8 +1027,19 @@ class CableForceAllocator:
             ok, iterations = qp.solve(self._K @ w if self._shortcut_ok else None)
         if ok:
             self._qp_warm_next = True
+            self._remember_active_set(qp)
             return self._finish_null_space(qp.x, AllocationStatus.OK, iterations)
         return self._fallback(w, iterations)
+
+    def _remember_active_set(self, qp: "_PersistentQP") -> None:
+        """The rows with a multiplier above 1e-9 of the largest (at most 2·nf, largest
+        first) for the next calls' active-set shortcut."""
+        z = qp.qp.results.z
+        top = float(z.max()) if z.size else 0.0
+        rows = np.flatnonzero(z > 1e-9 * top) if top > 0.0 else np.zeros(0, dtype=np.int64)
+        rows = rows[np.argsort(-z[rows], kind="stable")][: self._active.size]
+        self._active[: rows.size] = rows
+        self._n_active[0] = rows.size
 
     # ---------------------------------------------------------------------------------
 
