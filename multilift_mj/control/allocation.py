@@ -250,7 +250,8 @@ class AllocationResult:
     feasible:        True only for status 'ok'; False whenever a fallback was used.
     status:          an :class:`AllocationStatus` (a str).
     iterations:      ProxSuite iterations summed over the QPs solved in this call
-                     (0 when the unconstrained optimum was feasible).
+                     (0 when a shortcut answered: the unconstrained optimum or
+                     the certified active set).
     """
 
     forces_body: np.ndarray
