@@ -132,11 +132,14 @@ def run_bench(repeats: int = 3, quick: bool = False) -> dict[str, Any]:
     for n in N_VALUES:
         L0 = ring_cable_length(n, math.radians(hover.cable.angle_deg), hover.control.min_separation_m, hover.cable.length_m)
         scn = hover.replace(**{"helicopters.count": n, "sim.duration_s": hover_s, "cable.length_m": L0})
-        sim = Simulation(scn)
-        t0 = time.perf_counter()
-        summary = sim.run().summary
-        wall = time.perf_counter() - t0
-        t_sim = summary["sim_time_s"]
+        t_sim, wall = 0.0, []
+        for _ in range(repeats):
+            sim = Simulation(scn)
+            t0 = time.perf_counter()
+            summary = sim.run().summary
+            wall.append(time.perf_counter() - t0)
+            t_sim = summary["sim_time_s"]
+        wall = statistics.median(wall)
         per_n[str(n)] = {
             "realtime_factor": t_sim / wall,
             "wall_per_sim_s": wall / max(t_sim, 1e-9),
