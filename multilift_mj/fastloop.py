@@ -28,6 +28,7 @@ allocates MuJoCo memory or changes the model.
 from __future__ import annotations
 
 import math
+import sys
 
 import numpy as np
 
@@ -265,6 +266,17 @@ def _run_steps(mj, hk, wd, tr, pc, ac, fm, hc, nz, rc, stab, scr, istate, fstate
         istate[I_STEP] = step + 1
 
 
+def _compile_expected() -> bool:
+    """Whether the next call of `_run_steps` compiles it (not loaded in this process,
+    no valid on-disk cache). Uses numba's cache index; False when that is unknown."""
+    if _run_steps.signatures:
+        return False
+    try:
+        return not _run_steps._cache._cache_file._load_index()
+    except Exception:  # pragma: no cover - numba internals moved
+        return False
+
+
 class FastLoop:
     """Runs a Simulation's control steps 1…n_steps through `_run_steps` (step 0 has run).
 
@@ -358,6 +370,8 @@ class FastLoop:
         from multilift_mj.sim import ExitStatus
 
         sim, rec = self.sim, self.rec
+        if sys.stderr.isatty() and _compile_expected():
+            print("multilift: compiling the run loop with numba (once per installation, ~15 s)", file=sys.stderr, flush=True)
         step = 1
         while True:
             code = self._kernel(step)
