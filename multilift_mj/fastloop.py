@@ -54,7 +54,7 @@ CODE_CHUNK, CODE_REFILL, CODE_HANDOFF, CODE_NEED_ALLOC, CODE_FAILED = range(5)
 # Failed-check codes (istate[I_STATUS]) → sim.ExitStatus names.
 _FAIL_NAMES = {1: "NONFINITE", 2: "MUJOCO_WARNING", 3: "POSITION_ERROR", 4: "ATTITUDE_ERROR"}
 # istate layout
-I_STEP, I_NSTEPS, I_REC_K, I_STATUS, I_ENTRY = range(5)
+I_STEP, I_NSTEPS, I_REC_K, I_STATUS, I_LAST_CHUNK = range(5)
 
 
 @njit
@@ -92,9 +92,9 @@ def _scratch_cmd(scr, force, moment, wrench, acc, wdot):
 
 
 @njit
-def _run_steps(mj, hk, wd, tr, pc, ac, fm, hc, nz, rc, stab, scr, istate, fstate):  # pragma: no cover - compiled
+def _run_steps(mj, hk, wd, tr, pc, ac, fm, hc, nz, rc, stab, scr, istate):  # pragma: no cover - compiled
     """Control steps from istate[I_STEP] on, until a return code (module docstring)."""
-    (m_ptr, d_ptr, qpos, qvel, ctrl, warning, pq, pv, heli_q, heli_v, servo_act, thrust_act, n_sub, h_phys, dt) = mj
+    (m_ptr, d_ptr, time, qpos, qvel, ctrl, warning, pq, pv, heli_q, heli_v, servo_act, thrust_act, n_sub, dt) = mj
     (tension_buf, dir_buf, aero6, wind_p_mj, wind_h_mj) = hk[0], hk[1], hk[2], hk[3], hk[4]
     hargs = hk[5]
     (turb, mean, fallback, dst, dnoise, W20, floor, heli_turb, last) = wd
@@ -110,7 +110,6 @@ def _run_steps(mj, hk, wd, tr, pc, ac, fm, hc, nz, rc, stab, scr, istate, fstate
      b_omega, b_hvel, b_feas, b_aero, max_t, min_t) = rc  # fmt: skip
     n = heli_q.shape[0]
     kp_p, kd_p, ki_p, kp_a, kd_a, ki_a, lim_p, lim_a = gains[0], gains[1], gains[2], gains[3], gains[4], gains[5], gains[6], gains[7]
-    t = fstate[0]
     des = np.empty((6, 3))
     heli_w = np.empty((n, 3))
     forces = np.empty((n, 3))
@@ -122,12 +121,13 @@ def _run_steps(mj, hk, wd, tr, pc, ac, fm, hc, nz, rc, stab, scr, istate, fstate
         # ---- step boundary: reasons to hand back to Python ----
         if step >= istate[I_NSTEPS]:
             return CODE_HANDOFF
-        if step != istate[I_ENTRY] and step % CHUNK_STEPS == 0:
+        if step - istate[I_LAST_CHUNK] >= CHUNK_STEPS:
             return CODE_CHUNK
         if (turb and dst[_NOISE_POS] + 5 > dnoise.size) or (noise_on and npos[0] + 4 * n > nbuf.size):
             return CODE_REFILL
         # ---- begin_control_step: kinematics, wind, force hook, observation ----
         mj_step1(m_ptr, d_ptr)
+        t = time[0]  # d.time (MuJoCo may have reset the data)
         pos, vel, R, euler, omega, hpos, hvel = frames.observe_mj(qpos, qvel, pq, pv, heli_q, heli_v)
         if turb:
             _wind_sample(mean, fallback, dst, dnoise, dt, pos, vel, W20, floor, last)
@@ -255,14 +255,11 @@ def _run_steps(mj, hk, wd, tr, pc, ac, fm, hc, nz, rc, stab, scr, istate, fstate
             istate[I_REC_K] = k + 1
         # ---- finish_control_step: the physics sub-steps ----
         mj_step2(m_ptr, d_ptr)
-        t += h_phys
         for _ in range(n_sub - 1):
             mj_step1(m_ptr, d_ptr)
             _hook(hargs, wind_p_mj, wind_h_mj)
-            track_extremes(t, tension_buf, t_loss, max_t, min_t)
+            track_extremes(time[0], tension_buf, t_loss, max_t, min_t)
             mj_step2(m_ptr, d_ptr)
-            t += h_phys
-        fstate[0] = t
         istate[I_STEP] = step + 1
 
 
@@ -292,9 +289,9 @@ class FastLoop:
         m, d, idx, sc = sim.model, sim.data, sim.idx, sim.sc
         i64 = lambda a: np.ascontiguousarray(a, dtype=np.int64)  # noqa: E731
         self.mj = (
-            np.uint64(m._address), np.uint64(d._address), d.qpos, d.qvel, d.ctrl, d.warning.number,
+            np.uint64(m._address), np.uint64(d._address), sim.time_view, d.qpos, d.qvel, d.ctrl, d.warning.number,
             int(idx.payload_qpos), int(idx.payload_qvel), i64(sim._heli_q), i64(sim._heli_v),
-            i64(idx.servo_act), i64(idx.thrust_act), int(sim.n_sub), float(m.opt.timestep), float(sim.dt_c),
+            i64(idx.servo_act), i64(idx.thrust_act), int(sim.n_sub), float(sim.dt_c),
         )  # fmt: skip
         hook = sim.hook
         self.hk = (hook._tension_buf, hook._dir_buf, hook._aero6, hook.wind_payload_mj, hook.wind_heli_mj, hook.kernel_args(d))
@@ -339,17 +336,14 @@ class FastLoop:
                     np.zeros((n, 3)), np.zeros(3), np.zeros((6, 3)),
                     np.zeros(3), np.zeros(3), np.zeros(6), np.zeros(3), np.zeros(3))  # fmt: skip
         self.istate = np.zeros(5, dtype=np.int64)
-        self.fstate = np.zeros(1)
+        self.istate[I_LAST_CHUNK] = 0  # the step progress last ran at (chunk boundaries)
 
     def _kernel(self, step: int) -> int:
         ist = self.istate
-        ist[I_STEP], ist[I_NSTEPS], ist[I_REC_K], ist[I_ENTRY] = step, self.n_steps, self.rec.k, step
-        self.fstate[0] = self.sim.data.time
+        ist[I_STEP], ist[I_NSTEPS], ist[I_REC_K] = step, self.n_steps, self.rec.k
         code = int(_run_steps(self.mj, self.hk, self.wd, self.tr, self.pc, self.ac, self.fm, self.hc, self.nz, self.rc,
-                              self.stab, self.scr, ist, self.fstate))  # fmt: skip
+                              self.stab, self.scr, ist))  # fmt: skip
         self.rec.k = int(ist[I_REC_K])
-        if code in (CODE_CHUNK, CODE_REFILL, CODE_HANDOFF) and self.fstate[0] != self.sim.data.time:  # pragma: no cover
-            raise RuntimeError(f"compiled loop lost MuJoCo's time: {self.fstate[0]!r} != {self.sim.data.time!r}")
         return code
 
     def _observation(self):
@@ -379,22 +373,23 @@ class FastLoop:
             if code == CODE_REFILL:
                 sim.wind.dryden.ensure_noise()
                 sim.cmd_noise.ensure()
-                continue
-            if code == CODE_CHUNK:
+            elif code == CODE_CHUNK:
+                self.istate[I_LAST_CHUNK] = step
                 if progress is not None:
                     progress(sim.data.time)
-                if not sim._stop_requested:
-                    continue
-            if code in (CODE_CHUNK, CODE_HANDOFF):  # last step or interrupted: the Python step
+            elif code == CODE_FAILED:
+                obs, wind, _, _ = self._observation()
+                rec.record(step, obs, None, wind)
+                return ExitStatus[_FAIL_NAMES[int(self.istate[I_STATUS])]]
+            elif code == CODE_NEED_ALLOC:
+                # The top layer ran; Python allocates and finishes the step (progress too).
+                obs, wind, des, cmd = self._observation()
+                sim.finish_step_from(rec, step, obs, des, wind, cmd, progress)
+                step += 1
+            # At a step boundary now. The last step, or a stop request (Ctrl-C or a
+            # callback): the Python step, which records the final sample.
+            if code == CODE_HANDOFF or step >= self.n_steps or sim._stop_requested:
                 status = sim.python_step(rec, step, self.n_steps, progress)
                 if status is not None:
                     return status
                 step += 1
-                continue
-            obs, wind, des, cmd = self._observation()
-            if code == CODE_FAILED:
-                rec.record(step, obs, None, wind)
-                return ExitStatus[_FAIL_NAMES[int(self.istate[I_STATUS])]]
-            # CODE_NEED_ALLOC: the top layer ran; Python allocates and finishes the step.
-            sim.finish_step_from(rec, step, obs, des, wind, cmd, progress)
-            step += 1

@@ -405,23 +405,30 @@ class Simulation:
             progress(self.data.time)
 
     def compiled_loop_available(self) -> bool:
-        """Whether `fastloop` can run this simulation: numba present, the config asks for
-        it, and the controllers are this package's own, unpatched (a wrapped method — a
-        probe, a timer — needs the Python loop to see every call)."""
+        """Whether `fastloop` can run this simulation: numba and MuJoCo's C API present,
+        the config asks for it, and the parts are this package's own classes with none
+        of the methods it replaces patched or overridden (a probe or a timer on a layer
+        needs the Python loop to see every call)."""
         from multilift_mj.physics import native
 
-        if not (native.AVAILABLE and self.hook.native and self.sc.sim.compiled_loop):
+        if not (native.AVAILABLE and native.mj_step1 is not None and self.hook.native and self.sc.sim.compiled_loop):
             return False
-        parts = ((self, Simulation, ("control", "control_top", "control_bottom", "observe", "begin_control_step", "prepare_control_step", "finish_control_step")),
-                 (self.payload_ctrl, PayloadController, ("update",)),
-                 (self.allocator, CableForceAllocator, ("allocate", "_relinearise")),
-                 (self.heli_ctrl, HelicopterController, ("update", "thrust_demand")),
-                 (self.trajectory, type(self.trajectory), ("sample",)),
-                 (self.wind, type(self.wind), ("sample", "helicopter_wind_ned")))  # fmt: skip
-        for obj, cls, methods in parts:
-            if type(obj) is not cls or any(m in vars(obj) for m in methods):
+        from multilift_mj.control.trajectory import HoverTrajectory, TransportTrajectory
+        from multilift_mj.physics.wind import WindModel
+
+        parts = ((self, (Simulation,)), (self.payload_ctrl, (PayloadController,)), (self.allocator, (CableForceAllocator,)),
+                 (self.heli_ctrl, (HelicopterController,)), (self.trajectory, (HoverTrajectory, TransportTrajectory)),
+                 (self.wind, (WindModel,)), (self.hook, (ForceHook,)))  # fmt: skip
+        for obj, classes in parts:
+            cls = type(obj)
+            if cls not in classes:
                 return False
-        return type(self).control is Simulation.control
+            for name in _COMPILED_METHODS.get(cls, ()):
+                if name in vars(obj) or getattr(cls, name) is not _ORIGINALS[(cls, name)]:
+                    return False
+        if getattr(self, "time_view", None) is None:
+            self.time_view = native.mjdata_time_view(self.data)
+        return self.time_view is not None
 
     def _check(self, obs: Observation, step: int, des: DesiredState) -> ExitStatus:
         """Stability code 1 conditions (SPEC §5), every control step."""
@@ -437,6 +444,33 @@ class Simulation:
         return ExitStatus.COMPLETED
 
 
+#: What the compiled loop (fastloop) performs in place of these methods; a patched or
+#: overridden one sends a run to the Python loop (`compiled_loop_available`).
+_COMPILED_METHODS: dict[type, tuple[str, ...]] = {}
+_ORIGINALS: dict[tuple[type, str], Any] = {}
+
+
+def _register_compiled_methods() -> None:
+    from multilift_mj.control.trajectory import HoverTrajectory, TransportTrajectory
+    from multilift_mj.physics.wind import WindModel
+
+    table = {
+        Simulation: ("control", "control_top", "control_bottom", "desired_frame", "_formation_rates", "observe", "observe_state",
+                     "begin_control_step", "prepare_control_step", "finish_control_step", "finish_step_from", "python_step", "_check"),
+        PayloadController: ("update",),
+        CableForceAllocator: ("allocate", "_relinearise", "_finish", "_linearisation_current"),
+        HelicopterController: ("update", "thrust_demand"),
+        HoverTrajectory: ("sample",),
+        TransportTrajectory: ("sample",),
+        WindModel: ("sample", "helicopter_wind_ned"),
+        ForceHook: ("__call__", "set_wind", "_call_native"),
+    }  # fmt: skip
+    for cls, names in table.items():
+        _COMPILED_METHODS[cls] = names
+        for name in names:
+            _ORIGINALS[(cls, name)] = getattr(cls, name)
+
+
 @dataclass
 class RunResult:
     summary: dict[str, Any]
@@ -448,3 +482,6 @@ class RunResult:
 def run_scenario(sc: Scenario, seed: int | None = None, progress: Callable[[float], None] | None = None, keep_on_interrupt: bool = False) -> RunResult:
     """Build and run one scenario headless; no files written (see `io.write_run`)."""
     return Simulation(sc, seed).run(progress, keep_on_interrupt)
+
+
+_register_compiled_methods()

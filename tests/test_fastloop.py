@@ -52,7 +52,8 @@ def assert_same_run(a, b, scale_tol: float = 1e-10) -> None:
         scale = max(1.0, float(np.nanmax(np.abs(x)))) if np.isfinite(x).any() else 1.0
         np.testing.assert_allclose(x, y, rtol=0, atol=scale_tol * scale, err_msg=key)
     for key in ("max_tension_N", "min_tension_N", "max_pos_err_m", "max_att_err_deg", "min_separation_m", "stability_code", "allocation_fallback_steps", "sim_time_s"):
-        assert a.summary[key] == pytest.approx(b.summary[key], rel=1e-9, abs=1e-9), key
+        tol = 1e-9 if scale_tol <= 1e-10 else scale_tol
+        assert a.summary[key] == pytest.approx(b.summary[key], rel=tol, abs=tol), key
 
 
 def test_transport_equals_the_python_loop(monkeypatch):
@@ -133,3 +134,73 @@ def test_patched_controllers_use_the_python_loop():
     assert not sim.compiled_loop_available()
     sim.run()
     assert len(calls) == 50
+
+
+def test_stop_request_is_seen_when_python_answers_every_step():
+    """T_min 6000 N leaves no feasible allocation: a fallback (Python) on every step, so
+    the kernel never reaches a chunk boundary on its own; the stop must still land on
+    the same step as in the Python loop."""
+    sc = load_scenario("hover_mc_cable_angle").replace(**{"sim.duration_s": 30.0, "control.tension_min_N": 6000.0})
+    runs = []
+    for compiled in (True, False):
+        sim = Simulation(sc.replace(**{"sim.compiled_loop": compiled}))
+
+        def progress(t, sim=sim):
+            if t >= 4.99:
+                sim._stop_requested = True
+
+        runs.append(sim.run(progress))
+    assert runs[0].status is ExitStatus.INTERRUPTED
+    assert runs[0].summary["sim_time_s"] == pytest.approx(5.0, abs=0.03)
+    assert runs[0].summary["allocation_fallback_steps"] == runs[1].summary["allocation_fallback_steps"] > 200
+    # Every step uses ProxSuite's least-squares fallback, which two allocator instances
+    # repeat only to ~1e-7 of T_max (allocation.py, least_squares_eps_abs): the runs agree
+    # to that, not to the last bit.
+    assert_same_run(*runs, scale_tol=1e-6)
+
+
+@pytest.mark.parametrize("duration", [5.02, 8.0])
+def test_mujoco_reset_mid_run_matches(duration):
+    """A helicopter kicked to 1e7 m/s at t = 5 s: MuJoCo resets the data (time too) and
+    warns; both loops end with MUJOCO_WARNING and the same record, whether or not the
+    kernel returns right after (the last step at 5.02 s)."""
+    sc = load_scenario("hover_mc_cable_angle").replace(**{"sim.duration_s": duration})
+    runs = []
+    for compiled in (True, False):
+        sim = Simulation(sc.replace(**{"sim.compiled_loop": compiled}))
+        kicked = []
+
+        def progress(t, sim=sim, kicked=kicked):
+            if t >= 4.99 and not kicked:
+                sim.data.qvel[sim.idx.heli_qvel[0]] = 1e7
+                kicked.append(t)
+
+        runs.append(sim.run(progress))
+    assert runs[0].status is ExitStatus.MUJOCO_WARNING
+    assert_same_run(*runs)
+
+
+def test_compiled_loop_guards(monkeypatch):
+    import multilift_mj.jit as jit
+    from multilift_mj.control.allocation import CableForceAllocator
+    from multilift_mj.control.payload import PayloadController
+    from multilift_mj.geometry import attachment_points
+
+    # The disk cache is keyed on every source file: an edit in any module the loop
+    # compiles in gives a fresh cache, never a stale loop.
+    assert jit.CACHE_DIR.name == f"numba-{jit._source_hash()}"
+    assert str(fl._run_steps._cache._cache_path).startswith(str(jit.CACHE_DIR))
+    sc = load_scenario("hover_mc_cable_angle").replace(**{"sim.duration_s": 1.0})
+    # No MuJoCo C API (another platform's library name): the Python loop.
+    monkeypatch.setattr(native, "mj_step1", None)
+    assert not Simulation(sc).compiled_loop_available()
+    monkeypatch.undo()
+    # A class-level patch of a layer the kernel replaces: the Python loop.
+    monkeypatch.setattr(PayloadController, "update", lambda self, *a: None)
+    assert not Simulation(sc).compiled_loop_available()
+    monkeypatch.undo()
+    assert Simulation(sc).compiled_loop_available()
+    # kernel_args of a fresh allocator (no cable angle yet) is safe: nothing to answer.
+    fresh = CableForceAllocator(attachment_points(4))
+    forces = np.zeros((4, 3))
+    assert not fl.al.compiled_allocate(np.ones(6), fresh.kernel_args(), forces)

@@ -810,6 +810,9 @@ _FLAG_NAMES = ("_has_prev", "_lin_valid", "_shortcut_ok", "_qp_data_stale", "_qp
 FLAG_HAS_PREV, FLAG_LIN_VALID, FLAG_SHORTCUT_OK, FLAG_QP_DATA_STALE, FLAG_QP_WARM, FLAG_QP_WARM_NEXT, FLAG_OUT_OF_REACH = range(len(_FLAG_NAMES))
 
 
+_UNSET = object()
+
+
 def _flag(i: int) -> property:
     return property(lambda self: bool(self._flags[i]), lambda self, v: self._flags.__setitem__(i, bool(v)))
 
@@ -901,6 +904,7 @@ class CableForceAllocator:
         self._rows_per_cable = self._polyhedron[0].shape[0] + 1
 
         self._alpha: float | None = None
+        self._ca_sw = self._e2_ratio = math.nan  # set with the cable angle
         self.reset()
 
     # ---------------------------------------------------------------------------------
@@ -944,7 +948,7 @@ class CableForceAllocator:
     def kernel_args(self) -> tuple:
         """The allocator's arrays and constants for `_refresh_linearisation` and
         `compiled_allocate`, in order (valid until the cable angle changes)."""
-        if getattr(self, "_kernel_args_alpha", None) != self._alpha:
+        if getattr(self, "_kernel_args_alpha", _UNSET) != self._alpha:
             self._kernel_args = (
                 self._flags, self._F_lin, self._F_ref, self._ref_tol2, self.settings.relinearisation_tol**2,
                 self._dirs0_bias, self._ca_sw, self._e2_ratio, self._Rblk, self._null, self._pinv_neg, self._B,

@@ -43,6 +43,38 @@ def _mujoco_c_api():
 mj_step1, mj_step2 = _mujoco_c_api()
 
 
+def mjdata_time_view(d) -> np.ndarray | None:
+    """A (1,) float64 view of ``d.time`` in the mjData struct, for compiled code that
+    steps MuJoCo itself (MuJoCo may reset the data, time included, on a bad state).
+
+    The offset of ``time`` is found by writing two probe values through the bindings
+    and reading the struct's header from its start, 64 doubles at a time, up to the
+    first offset holding both (``time`` sits in the header, before hundreds of pointer
+    fields, so these reads stay inside the struct). None if not found."""
+    import ctypes
+
+    base = int(d._address)
+    saved = d.time
+    probes = (1234.5678901234567, -9876.543210987654)
+    chunk = 64
+    try:
+        for start in range(0, 1 << 20, chunk):
+            d.time = probes[0]
+            block = (ctypes.c_double * chunk).from_address(base + 8 * start)
+            hits = [i for i in range(chunk) if block[i] == probes[0]]
+            if not hits:
+                continue
+            d.time = probes[1]
+            hits = [i for i in hits if block[i] == probes[1]]
+            if hits:
+                view = np.ctypeslib.as_array((ctypes.c_double * 1).from_address(base + 8 * (start + hits[0])))
+                d.time = saved
+                return view if view[0] == saved else None
+        return None
+    finally:
+        d.time = saved
+
+
 @njit
 def hook_kernel(
     ten_length, ten_velocity, cable_ids, site_xpos, attach_ids, hook_ids, xipos, xmat, qvel, xfrc,
