@@ -133,7 +133,7 @@ def run_bench(repeats: int = 3, quick: bool = False) -> dict[str, Any]:
         L0 = ring_cable_length(n, math.radians(hover.cable.angle_deg), hover.control.min_separation_m, hover.cable.length_m)
         scn = hover.replace(**{"helicopters.count": n, "sim.duration_s": hover_s, "cable.length_m": L0})
         t_sim, wall = 0.0, []
-        for _ in range(repeats):
+        for _ in range(max(repeats, 5)):  # short runs on a noisy machine: a few more
             sim = Simulation(scn)
             t0 = time.perf_counter()
             summary = sim.run().summary
