@@ -9,7 +9,6 @@ import numpy as np
 
 from multilift_mj import frames
 from multilift_mj.jit import njit
-from multilift_mj.model import model_xml
 
 if TYPE_CHECKING:
     from multilift_mj.sim import ExitStatus, Observation, RunResult, Simulation
@@ -162,4 +161,4 @@ class Recorder:
             "allocation_fallback_steps": int(fallback_steps),
             "config": sim.sc.to_dict(),
         }
-        return RunResult(summary=summary, timeseries=ts, status=status, model_xml=model_xml(sim.spec))
+        return RunResult(summary=summary, timeseries=ts, status=status, spec=sim.spec)

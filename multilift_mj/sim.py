@@ -476,7 +476,18 @@ class RunResult:
     summary: dict[str, Any]
     timeseries: dict[str, np.ndarray]
     status: ExitStatus
-    model_xml: str = field(repr=False, default="")
+    #: The run's MjSpec; `model_xml` is written from it on first use (sweeps never ask).
+    spec: Any = field(repr=False, default=None)
+    _xml: str | None = field(init=False, repr=False, default=None)
+
+    @property
+    def model_xml(self) -> str:
+        """The compiled model as MJCF (full precision), "" without a spec."""
+        if self._xml is None:
+            from multilift_mj.model import model_xml
+
+            self._xml = model_xml(self.spec) if self.spec is not None else ""
+        return self._xml
 
 
 def run_scenario(sc: Scenario, seed: int | None = None, progress: Callable[[float], None] | None = None, keep_on_interrupt: bool = False) -> RunResult:
