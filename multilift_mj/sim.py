@@ -10,6 +10,10 @@ One control step, as data::
 
 The physics step and the control step are separate numbers; their ratio is
 checked once in `config` (an integer).
+
+This module is the readable definition of the loop. `run` executes it as one compiled
+kernel (`fastloop`) when it can (`compiled_loop_available`): the same steps through the
+same compiled kernels, equal to round-off, with Python taking single steps back.
 """
 
 from __future__ import annotations
@@ -334,7 +338,9 @@ class Simulation:
 
     def run(self, progress: Callable[[float], None] | None = None, keep_on_interrupt: bool = False) -> "RunResult":
         """Simulate the scenario's duration. With keep_on_interrupt, Ctrl-C ends the run
-        early and returns what ran (exit status INTERRUPTED) instead of raising."""
+        early and returns what ran (exit status INTERRUPTED) instead of raising.
+        `progress(t)` is called after every control step the Python loop runs, and every
+        `fastloop.CHUNK_STEPS` steps (5 s simulated) in the compiled loop."""
         from multilift_mj.recorder import Recorder
 
         sc = self.sc
