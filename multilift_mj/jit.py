@@ -9,7 +9,7 @@ source file only, but a kernel compiles in the kernels it calls from other modul
 (the compiled run loop calls into a dozen), so an edit elsewhere would leave a stale
 cache in use. The cache therefore lives in a directory named after a hash of every
 source file of the package (`CACHE_DIR`): any edit gives a fresh directory, and the
-directories of other versions are removed.
+directories of other versions are removed once idle.
 """
 
 from __future__ import annotations
@@ -17,9 +17,12 @@ from __future__ import annotations
 import hashlib
 import os
 import shutil
+import time
 from pathlib import Path
 
 _PACKAGE = Path(__file__).resolve().parent
+#: Caches of other source versions are removed once untouched for this long.
+_PRUNE_AGE_S = 3600.0
 
 
 def _source_hash() -> str:
@@ -32,7 +35,8 @@ def _source_hash() -> str:
 
 def _cache_dir() -> Path:
     """<base>/numba-<source hash>; base = $NUMBA_CACHE_DIR, else the package's __pycache__
-    if writable, else ~/.cache/multilift_mj. Other numba-* directories there are pruned."""
+    if writable, else ~/.cache/multilift_mj. Other numba-* directories there, untouched for
+    an hour, are removed."""
     env = os.environ.get("NUMBA_CACHE_DIR")
     base = Path(env) if env else _PACKAGE / "__pycache__"
     try:
@@ -43,8 +47,15 @@ def _cache_dir() -> Path:
         base = Path.home() / ".cache" / "multilift_mj"
         base.mkdir(parents=True, exist_ok=True)
     current = base / f"numba-{_source_hash()}"
+    now = time.time()
     for old in base.glob("numba-*"):
-        if old != current and old.is_dir():
+        try:
+            # Another version's cache, untouched for an hour (a process of that version
+            # may still be compiling into a fresher one).
+            stale = old != current and old.is_dir() and max(p.stat().st_mtime for p in (old, *old.iterdir())) < now - _PRUNE_AGE_S
+        except OSError:
+            continue
+        if stale:
             shutil.rmtree(old, ignore_errors=True)
     return current
 
