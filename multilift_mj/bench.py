@@ -14,6 +14,8 @@ sweeps use. Per-call figures time the Python entry points on the same run's inpu
 `allocation_qp_us_median` the same wrenches with ProxSuite solving every call. The
 compiled loop's own cost per control step is `compiled_step_us_mean` (everything,
 physics included) and `overhead_us_per_control_step` (everything but the physics).
+`constrained_realtime_factor` is the 4-helicopter hover with separation rows binding
+all the time (44 m): the allocator's certified active-set path.
 """
 
 from __future__ import annotations
@@ -146,6 +148,17 @@ def run_bench(repeats: int = 3, quick: bool = False) -> dict[str, Any]:
             "cable_length_m": L0,
             "stability_code": summary["stability_code"],
         }
+    # Binding constraints: the same hover with 44 m separation (the formation is ~45 m
+    # apart), so separation rows bind all the time: the certified active-set shortcut
+    # answers in the compiled loop, ProxSuite (via Python) when the active set changes.
+    bound = hover.replace(**{"sim.duration_s": hover_s, "control.min_separation_m": 44.0})
+    walls, t_bound = [], 0.0
+    for _ in range(repeats):
+        sim = Simulation(bound)
+        t0 = time.perf_counter()
+        t_bound = sim.run().summary["sim_time_s"]
+        walls.append(time.perf_counter() - t0)
+    constrained_rtf = t_bound / statistics.median(walls)
     # Growth against linear: (cost(N) / cost(3)) / (N / 3); ≤ 1 is no worse than linear.
     c3 = per_n[str(N_VALUES[0])]["wall_per_sim_s"]
     for n in N_VALUES:
@@ -163,6 +176,7 @@ def run_bench(repeats: int = 3, quick: bool = False) -> dict[str, Any]:
         "compiled_step_us_mean": wall_e2e / n_ctrl * 1e6,
         "overhead_us_per_control_step": (wall_e2e / n_ctrl - phys_per_ctrl) * 1e6,
         "reference_realtime_factor": _reference_rtf(sc, 5.0 if quick else 20.0),
+        "constrained_realtime_factor": constrained_rtf,
         "per_n": per_n,
         "targets_met": {
             "realtime_factor>=100": realtime >= 100.0,
