@@ -39,6 +39,20 @@ def _codes(monkeypatch) -> list[int]:
     return codes
 
 
+def _stopped_runs(sc, t_stop: float) -> list:
+    """(compiled, Python) runs whose progress callback requests a stop once t ≥ t_stop."""
+    runs = []
+    for compiled in (True, False):
+        sim = Simulation(sc.replace(**{"sim.compiled_loop": compiled}))
+
+        def progress(t, sim=sim):
+            if t >= t_stop:
+                sim._stop_requested = True
+
+        runs.append(sim.run(progress))
+    return runs
+
+
 def assert_same_run(a, b, scale_tol: float = 1e-10) -> None:
     """Same keys, lengths, exit status; every array equal to round-off of its magnitude."""
     assert a.status is b.status
@@ -109,16 +123,7 @@ def test_failed_check_and_interrupt_match():
     assert fast.status is ExitStatus.POSITION_ERROR
     assert_same_run(fast, slow)
 
-    sc = load_scenario("hover_mc_cable_angle").replace(**{"sim.duration_s": 30.0})
-    runs = []
-    for compiled in (True, False):
-        sim = Simulation(sc.replace(**{"sim.compiled_loop": compiled}))
-
-        def progress(t, sim=sim):
-            if t >= 9.99:
-                sim._stop_requested = True
-
-        runs.append(sim.run(progress))
+    runs = _stopped_runs(load_scenario("hover_mc_cable_angle").replace(**{"sim.duration_s": 30.0}), 9.99)
     assert runs[0].status is ExitStatus.INTERRUPTED
     assert runs[0].summary["sim_time_s"] == pytest.approx(10.0, abs=0.03)
     assert_same_run(*runs)
@@ -141,15 +146,7 @@ def test_stop_request_is_seen_when_python_answers_every_step():
     the kernel never reaches a chunk boundary on its own; the stop must still land on
     the same step as in the Python loop."""
     sc = load_scenario("hover_mc_cable_angle").replace(**{"sim.duration_s": 30.0, "control.tension_min_N": 6000.0})
-    runs = []
-    for compiled in (True, False):
-        sim = Simulation(sc.replace(**{"sim.compiled_loop": compiled}))
-
-        def progress(t, sim=sim):
-            if t >= 4.99:
-                sim._stop_requested = True
-
-        runs.append(sim.run(progress))
+    runs = _stopped_runs(sc, 4.99)
     assert runs[0].status is ExitStatus.INTERRUPTED
     assert runs[0].summary["sim_time_s"] == pytest.approx(5.0, abs=0.03)
     assert runs[0].summary["allocation_fallback_steps"] == runs[1].summary["allocation_fallback_steps"] > 200
