@@ -283,8 +283,6 @@ class FastLoop:
     """
 
     def __init__(self, sim, rec, n_steps: int) -> None:
-        from multilift_mj.physics.wind import DEFAULT_AIRSPEED_FLOOR_MPS
-
         self.sim, self.rec, self.n_steps = sim, rec, n_steps
         m, d, idx, sc = sim.model, sim.data, sim.idx, sim.sc
         i64 = lambda a: np.ascontiguousarray(a, dtype=np.int64)  # noqa: E731
@@ -298,7 +296,7 @@ class FastLoop:
         w = sim.wind
         gen = w.dryden
         self.wd = (w.turbulence, np.asarray(w.mean_ned, float), w._fallback, gen.state, gen.noise, gen.W20_mps,
-                   gen.airspeed_floor_mps if gen else DEFAULT_AIRSPEED_FLOOR_MPS, w.apply_to_helicopters, w._last)  # fmt: skip
+                   gen.airspeed_floor_mps, w.apply_to_helicopters, w._last)  # fmt: skip
         self.tr = (int(sim.trajectory.kind), sim.trajectory.params)
         pc = sim.payload_ctrl
         gains = np.array([pc.kp_p, pc.kd_p, pc.ki_p, pc.kp_a, pc.kd_a, pc.ki_a, pc.lim_p, pc.lim_a], dtype=float)
