@@ -6,7 +6,7 @@ median allocation ≤ 30 µs; cost per simulated second growing no worse than
 linearly in N. Figures are medians of `repeats` runs in one process, after a warm-up
 run (numba loads or compiles its kernels once per installation).
 
-End-to-end figures are the compiled run loop (`fastloop`), what `multilift run` and
+End-to-end figures are the compiled run loop (`run.compiled`), what `multilift run` and
 sweeps use. Per-call figures time the Python entry points on the same run's inputs:
 `control_step_us_median` is `Simulation.control` (the readable loop's control step),
 `allocation_us_median` is `CableForceAllocator.allocate` as the loop calls it
@@ -32,7 +32,7 @@ import numpy as np
 
 from multilift_mj.config import load_scenario
 from multilift_mj.geometry import ring_cable_length
-from multilift_mj.sim import Simulation
+from multilift_mj.run import Simulation, StepProbe
 
 N_VALUES = (3, 4, 6, 8, 12, 16)
 
@@ -61,30 +61,18 @@ def _step_timings(sc, seconds: float = 20.0) -> tuple[float, float, float]:
     import dataclasses
 
     from multilift_mj.control.allocation import CableForceAllocator
-    from multilift_mj.sim import allocator_settings
+    from multilift_mj.run.assembly import allocator_settings
 
-    sim = Simulation(sc.replace(**{"sim.duration_s": seconds}))
     ctrl_t: list[float] = []
     alloc_t: list[float] = []
-    control, allocate = sim.control, sim.allocator.allocate
-
     wrenches: list[np.ndarray] = []
 
-    def timed_alloc(*a, **k):
-        t0 = time.perf_counter()
-        r = allocate(*a, **k)
-        alloc_t.append(time.perf_counter() - t0)
-        wrenches.append(np.array(a[0]))
-        return r
+    def allocation(sim, wrench, res, seconds):
+        alloc_t.append(seconds)
+        wrenches.append(np.array(wrench))
 
-    def timed_control(obs, des=None):
-        t0 = time.perf_counter()
-        r = control(obs, des)
-        ctrl_t.append(time.perf_counter() - t0)
-        return r
-
-    sim.allocator.allocate = timed_alloc
-    sim.control = timed_control
+    probe = StepProbe(allocation=allocation, control=lambda sim, seconds: ctrl_t.append(seconds))
+    sim = Simulation(sc.replace(**{"sim.duration_s": seconds}), probe=probe)
     sim.run()
     qp = CableForceAllocator(sim.g, dataclasses.replace(allocator_settings(sc), unconstrained_shortcut=False, active_set_shortcut=False))
     qp_t: list[float] = []
@@ -98,8 +86,8 @@ def _step_timings(sc, seconds: float = 20.0) -> tuple[float, float, float]:
 def _reference_rtf(sc, seconds: float = 10.0) -> float:
     """The hand-written reference simulator (reference.py, RK4 at the physics step) on
     the same case from the same equilibrium, commands held: a peer of the MuJoCo path."""
-    from multilift_mj import reference as ref
-    from multilift_mj.validate import mujoco_state
+    from multilift_mj.validation import reference as ref
+    from multilift_mj.validation import mujoco_state
 
     sim = Simulation(sc)
     mujoco.mj_forward(sim.model, sim.data)

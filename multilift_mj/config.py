@@ -18,7 +18,8 @@ from typing import Any
 
 import numpy as np
 
-from multilift_mj.constants import CABLE_TENSION_MAX_N, MIN_SEPARATION_M, box_inertia
+from multilift_mj.constants import box_inertia
+from multilift_mj.control.allocation.settings import AllocatorSettings
 
 SCENARIO_DIR = Path(__file__).resolve().parents[1] / "scenarios"
 
@@ -45,7 +46,7 @@ class SimConfig:
     #: and maxima of the errors use the recorded samples, tension extremes and the
     #: stability checks every step.
     record_every: int = 1
-    #: Run the control loop as one compiled (numba) kernel (`fastloop`); false runs the
+    #: Run the control loop as one compiled (numba) kernel (`run.compiled`); false runs the
     #: readable Python loop of `sim` (the same computation, equal to round-off).
     compiled_loop: bool = True
 
@@ -180,12 +181,14 @@ class ControlConfig:
     #: cable force the helicopter feels now) or "commanded" (the allocator's force of
     #: the previous control step, in NED) — for comparison studies.
     cable_force_feedforward: str = "measured"
-    # Middle layer
-    tension_min_N: float = 1000.0
-    tension_max_N: float = CABLE_TENSION_MAX_N
-    min_separation_m: float = MIN_SEPARATION_M
-    #: Soft cable-angle weight (dimensionless; see control.allocation.AllocatorSettings).
-    angle_weight: float = 1000.0
+    # Middle layer: the cable-force allocator's settings a scenario sets (with the cable
+    # length and stiffness). Defaults, reasons and checks: AllocatorSettings
+    # (control.allocation.settings); validate() runs its checks.
+    tension_min_N: float = AllocatorSettings.tension_min_N
+    tension_max_N: float = AllocatorSettings.tension_max_N
+    min_separation_m: float = AllocatorSettings.min_separation_m
+    #: Soft cable-angle weight (dimensionless).
+    angle_weight: float = AllocatorSettings.angle_weight
 
 
 @dataclass(frozen=True)
@@ -355,9 +358,9 @@ def validate(sc: Scenario) -> None:
         _check(getattr(k, key) > 0, w, f"control.{key}", getattr(k, key), "must be > 0")
     _check(k.formation_reference in ("desired", "measured"), w, "control.formation_reference", k.formation_reference, "must be 'desired' or 'measured'")
     _check(k.cable_force_feedforward in ("measured", "commanded"), w, "control.cable_force_feedforward", k.cable_force_feedforward, "must be 'measured' or 'commanded'")
-    _check(0 < k.tension_min_N < k.tension_max_N, w, "control.tension_min_N", k.tension_min_N, "must be in (0, tension_max_N)")
-    _check(k.min_separation_m >= 0, w, "control.min_separation_m", k.min_separation_m, "must be >= 0")
-    _check(k.angle_weight >= 0, w, "control.angle_weight", k.angle_weight, "must be >= 0")
+    allocator_problem = AllocatorSettings.scenario_problem(sc)
+    if allocator_problem is not None:
+        _check(False, w, *allocator_problem)
     _check(0 < k.heli_max_tilt_deg < 80, w, "control.heli_max_tilt_deg", k.heli_max_tilt_deg, "must be in (0, 80)")
     st = sc.stability
     _check(st.max_pos_err_m > 0, w, "stability.max_pos_err_m", st.max_pos_err_m, "must be > 0")

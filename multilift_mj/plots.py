@@ -28,7 +28,7 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from multilift_mj import io
+from multilift_mj import storage as io
 from multilift_mj.constants import CABLE_TENSION_MAX_N, MIN_SEPARATION_M
 
 DPI = 110
@@ -124,8 +124,7 @@ def _legend_outside(ax: Axes, n_entries: int) -> None:
 
 
 def _save(fig: Figure, path: Path) -> Path:
-    with io.atomic_path(path) as tmp:
-        fig.savefig(tmp, format="png", dpi=DPI)
+    io.save_figure(fig, path, dpi=DPI, close=False)  # a pyplot-free Figure: nothing to close
     return path
 
 

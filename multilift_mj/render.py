@@ -401,7 +401,7 @@ def read_video(path: str | Path) -> np.ndarray:
 
 def _atomic_video(path: Path):
     """Temp .mp4 next to `path`, moved into place on success (io.atomic_path)."""
-    from multilift_mj.io import atomic_path
+    from multilift_mj.storage import atomic_path
 
     return atomic_path(path, suffix=".tmp.mp4")
 
@@ -428,7 +428,7 @@ def render_run(
     video second); None = `default_speed` of the run's duration. progress: a tqdm bar
     when stderr is a terminal.
     """
-    from multilift_mj import io
+    from multilift_mj import storage as io
 
     run_dir = Path(run_dir)
     width, height = check_size(size)

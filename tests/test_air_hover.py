@@ -9,7 +9,7 @@ from multilift_mj import frames
 from multilift_mj.config import load_scenario
 from multilift_mj.constants import GRAVITY
 from multilift_mj.physics.aero import ContainerAero
-from multilift_mj.sim import Simulation
+from multilift_mj.run import Simulation
 
 
 def test_hover_in_10_mps_wind_leans_into_the_wind_by_the_drag_angle():

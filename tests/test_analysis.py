@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from multilift_mj import analysis as an
+from multilift_mj import studies as an
 from multilift_mj.constants import ATTACHMENTS_6, GRAVITY
 from multilift_mj.geometry import geometry_matrix
 

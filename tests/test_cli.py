@@ -8,7 +8,7 @@ import time
 
 import numpy as np
 
-from multilift_mj.recorder import TIMESERIES_KEYS
+from multilift_mj.run.recorder import TIMESERIES_KEYS
 
 
 def test_run_writes_the_contract_files(tmp_path):
@@ -52,7 +52,7 @@ def test_ctrl_c_keeps_the_run_so_far(tmp_path):
 
 def test_record_every_thins_the_time_series(tmp_path):
     from multilift_mj.config import load_scenario
-    from multilift_mj.sim import run_scenario
+    from multilift_mj.run import run_scenario
 
     sc = load_scenario("hover_mc_cable_angle", {"sim.duration_s": 2.0, "sim.record_every": 10})
     ts = run_scenario(sc).timeseries

@@ -10,7 +10,7 @@ from multilift_mj.config import load_scenario
 from multilift_mj.control.helicopter import invert_thrust, thrust_vector
 from multilift_mj.control.trajectory import SmoothMove, make_trajectory
 from multilift_mj.geometry import geometry_matrix, ring_cable_length
-from multilift_mj.sim import Simulation
+from multilift_mj.run import Simulation
 
 CALM = {"noise.enabled": False, "wind.speed_mps": 0.0, "wind.turbulence": False}
 

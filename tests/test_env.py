@@ -15,7 +15,7 @@ from dm_env import test_utils
 
 from multilift_mj import env as menv
 from multilift_mj.config import load_scenario
-from multilift_mj.sim import ExitStatus, run_scenario
+from multilift_mj.run import ExitStatus, run_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 HOVER = "hover_mc_cable_angle"  # mean wind + Dryden turbulence + command noise: all RNG draws

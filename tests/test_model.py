@@ -13,7 +13,7 @@ from multilift_mj.config import load_scenario
 from multilift_mj.constants import HELI_MASS_KG
 from multilift_mj.geometry import attachment_points
 from multilift_mj.model import model_xml
-from multilift_mj.sim import Simulation
+from multilift_mj.run import Simulation
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ["hover_mc_cable_angle", "hover_mc_stiffness", "transport_4heli", "transport_6heli"]

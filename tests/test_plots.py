@@ -8,9 +8,10 @@ import shutil
 import numpy as np
 import pytest
 
-from multilift_mj import io, plots
+from multilift_mj import plots
+from multilift_mj import storage as io
 from multilift_mj.config import load_scenario
-from multilift_mj.sim import run_scenario
+from multilift_mj.run import run_scenario
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 #: SPEC §5 plots (and the file each one is in).

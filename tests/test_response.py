@@ -7,7 +7,7 @@ helicopter loop realises a third of a 0.5 rad/s moment command at ~90° lag.
 import pytest
 
 from multilift_mj.config import load_scenario
-from multilift_mj.response import moment_response
+from multilift_mj.studies.response import moment_response
 
 
 def test_moment_command_is_realised_up_to_the_yaw_mode():

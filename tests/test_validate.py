@@ -9,10 +9,10 @@ import mujoco
 import numpy as np
 import pytest
 
-from multilift_mj import reference as ref
-from multilift_mj import validate as val
+from multilift_mj import validation as val
 from multilift_mj.config import load_scenario
-from multilift_mj.sim import Simulation
+from multilift_mj.run import Simulation
+from multilift_mj.validation import reference as ref
 
 
 @pytest.fixture(scope="module")

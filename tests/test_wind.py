@@ -23,8 +23,8 @@ from multilift_mj.physics.wind import (
     dryden_psd,
     dryden_scales,
     mean_wind_ned,
-    wind_command,
 )
+from multilift_mj.studies.wind_spectrum import wind_command
 
 FT = 0.3048
 W20 = 15.0  # m/s, the source study's value

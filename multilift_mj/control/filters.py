@@ -10,6 +10,7 @@ rate. Columns flagged as angles are differenced on the circle.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 
@@ -31,6 +32,32 @@ def _update(x, prev, rate, acc, a, dt, angle_cols):
             prev[i, j] = x[i, j]
 
 
+class DerivativeState(NamedTuple):
+    """A FilteredDerivative's arrays and constants for compiled code (`update_state`).
+    `on` is False for a stand-in of a derivative that is switched off (zeros)."""
+
+    on: bool
+    prev: np.ndarray
+    rate: np.ndarray
+    acc: np.ndarray
+    a: float
+    dt: float
+    angle: np.ndarray
+
+
+@njit
+def update_state(x, st):
+    """`_update` on a DerivativeState (rates stay zero when `st.on` is False)."""
+    if st.on:
+        _update(x, st.prev, st.rate, st.acc, st.a, st.dt, st.angle)
+
+
+def disabled_state(shape: tuple[int, int]) -> DerivativeState:
+    """The DerivativeState of a derivative that is switched off: rates are zero."""
+    z = np.zeros(shape)
+    return DerivativeState(False, z, z, z, 1.0, 1.0, np.zeros(shape[1], dtype=np.bool_))
+
+
 class FilteredDerivative:
     """Call with x (N, k) each step; returns (rate, acc) (N, k), zero on the first call."""
 
@@ -42,6 +69,12 @@ class FilteredDerivative:
         self.prev: np.ndarray | None = None
         self.rate = np.zeros(shape)
         self.acc = np.zeros(shape)
+
+    def kernel_state(self) -> DerivativeState:
+        """The arrays the compiled loop updates in place (after the first call)."""
+        if self.prev is None:
+            raise RuntimeError("FilteredDerivative.kernel_state: call it once first (it starts on the first value)")
+        return DerivativeState(True, self.prev, self.rate, self.acc, float(self.a), self.dt, self.angle)
 
     def __call__(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         if self.prev is None:

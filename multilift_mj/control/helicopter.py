@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -28,7 +29,7 @@ from multilift_mj.constants import (
     THRUST_TIME_CONSTANT_S,
     YAW_FILTER_OMEGA,
 )
-from multilift_mj.control.filters import FilteredDerivative
+from multilift_mj.control.filters import DerivativeState, FilteredDerivative, disabled_state
 from multilift_mj.jit import njit
 
 
@@ -87,6 +88,42 @@ def _thrust_demand(ref_pos, ref_vel, ref_acc, pos, vel, cable_force_ned, v_air_n
     return f
 
 
+class LeadState(NamedTuple):
+    """A CommandFilterInverse for compiled code; `on` False: no lead (a stand-in)."""
+
+    on: bool
+    c1: np.ndarray  # (1, 3) 2ζ/ω per (ψ, θ, φ)
+    c2: np.ndarray  # (1, 3) 1/ω²
+    diff: DerivativeState  # filtered rates of the desired (ψ, θ, φ, T)
+
+
+class HelicopterState(NamedTuple):
+    """A HelicopterController's constants for compiled code (`invert_commands`)."""
+
+    m: float
+    kp: float
+    kd: float
+    max_tilt: float
+    half_rho_fe: float
+    lead: LeadState
+
+
+@njit
+def lead_terms(out, c1, c2, rate, acc):
+    """out (N, 4) += the lead of the command filters, from the filtered rates (in place)."""
+    for i in range(out.shape[0]):
+        for j in range(3):
+            out[i, j] += c1[0, j] * rate[i, j] + c2[0, j] * acc[i, j]
+        out[i, 3] += THRUST_TIME_CONSTANT_S * rate[i, 3]
+
+
+@njit
+def invert_commands(hs, ref_pos, ref_vel, ref_acc, pos, vel, cable_force_ned, v_air_ned, psi_cmd):
+    """The controller's math: thrust vectors, then (φ, θ, T) at the headings ψ (N,)."""
+    f = _thrust_demand(ref_pos, ref_vel, ref_acc, pos, vel, cable_force_ned, v_air_ned, hs.m, hs.kp, hs.kd, hs.half_rho_fe)
+    return invert_thrust(f, psi_cmd, hs.max_tilt)
+
+
 class CommandFilterInverse:
     """Lead that cancels the known command filters (SPEC §2.3) on a desired signal.
 
@@ -106,10 +143,20 @@ class CommandFilterInverse:
     def __call__(self, cmd: np.ndarray) -> np.ndarray:
         """cmd (N, 4) desired (ψ, θ, φ, T) → filter inputs (N, 4)."""
         rate, acc = self.diff(cmd)
-        out = cmd.copy()
-        out[:, :3] += self.c1 * rate[:, :3] + self.c2 * acc[:, :3]
-        out[:, 3] += THRUST_TIME_CONSTANT_S * rate[:, 3]
+        out = np.array(cmd, dtype=float)
+        lead_terms(out, self.c1, self.c2, rate, acc)
         return out
+
+    def kernel_state(self) -> LeadState:
+        return LeadState(True, self.c1, self.c2, self.diff.kernel_state())
+
+    @staticmethod
+    def disabled_state(n: int) -> LeadState:
+        return LeadState(False, np.zeros((1, 3)), np.zeros((1, 3)), disabled_state((n, 4)))
+
+
+#: Placeholder lead of the constants `HelicopterController.update` passes (`invert_commands` reads no lead).
+_NO_LEAD = CommandFilterInverse.disabled_state(1)
 
 
 class HelicopterController:
@@ -120,6 +167,12 @@ class HelicopterController:
         self.kd = 2 * cfg.heli_zeta * cfg.heli_omega
         self.max_tilt = np.deg2rad(cfg.heli_max_tilt_deg)
         self.lead = CommandFilterInverse(n, dt, cfg.heli_lead_tau_s) if cfg.heli_lead_tau_s > 0 else None
+        self._inversion = HelicopterState(float(self.m), float(self.kp), float(self.kd), float(self.max_tilt), 0.5 * AIR_DENSITY * HELI_FLAT_PLATE_AREA_M2, _NO_LEAD)
+
+    def kernel_state(self) -> HelicopterState:
+        """Constants (and the lead's state, after its first call) for compiled code."""
+        lead = self.lead.kernel_state() if self.lead is not None else CommandFilterInverse.disabled_state(self.n)
+        return self._inversion._replace(lead=lead)
 
     def thrust_demand(self, ref_pos, ref_vel, ref_acc, pos, vel, cable_force_ned, v_air_ned) -> np.ndarray:
         """Required thrust vectors (N,3) NED."""
@@ -127,6 +180,6 @@ class HelicopterController:
 
     def update(self, ref_pos, ref_vel, ref_acc, pos, vel, cable_force_ned, v_air_ned, psi_cmd) -> HelicopterCommands:
         """All (N,3) NED except psi_cmd (N,) rad."""
-        f = self.thrust_demand(ref_pos, ref_vel, ref_acc, pos, vel, cable_force_ned, v_air_ned)
-        phi, theta, thrust = invert_thrust(f, psi_cmd, self.max_tilt)
+        phi, theta, thrust = invert_commands(self._inversion, ref_pos, ref_vel, ref_acc, pos, vel, cable_force_ned, v_air_ned, np.ascontiguousarray(psi_cmd, dtype=float))
         return HelicopterCommands(phi, theta, psi_cmd.copy(), thrust)
+

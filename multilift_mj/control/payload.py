@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -85,6 +86,36 @@ def _pid_step(p_d, v_d, a_d, eta_d, etad_d, etadd_d, p, v, eta, w, R, vel_f, ome
     return force, moment, wrench, acc, wdot
 
 
+class PidState(NamedTuple):
+    """A PayloadController's gains and state arrays for compiled code (`pid_update`)."""
+
+    m: float
+    J: np.ndarray
+    kp_p: float
+    kd_p: float
+    ki_p: float
+    kp_a: float
+    kd_a: float
+    ki_a: float
+    lim_p: float
+    lim_a: float
+    rate_alpha: float  # low-pass coefficient after the first step
+    dt: float
+    vel_f: np.ndarray
+    omega_f: np.ndarray
+    int_p: np.ndarray
+    int_a: np.ndarray
+    hold: np.ndarray  # (1,) bool: integrators frozen
+
+
+@njit
+def pid_update(ps, p_d, v_d, a_d, eta_d, etad_d, etadd_d, p, v, eta, w, R, alpha):
+    """`_pid_step` on a PidState (the filter coefficient `alpha`: 0 on the first step)."""
+    return _pid_step(p_d, v_d, a_d, eta_d, etad_d, etadd_d, p, v, eta, w, R, ps.vel_f, ps.omega_f, ps.int_p, ps.int_a,
+                     alpha, ps.dt, not ps.hold[0], ps.m, ps.J, ps.kp_p, ps.kd_p, ps.ki_p, ps.kp_a, ps.kd_a, ps.ki_a,
+                     ps.lim_p, ps.lim_a)  # fmt: skip
+
+
 class PayloadController:
     def __init__(self, mass_kg: float, inertia_kgm2: np.ndarray, cfg: ControlConfig, dt: float) -> None:
         self.m = float(mass_kg)
@@ -133,10 +164,16 @@ class PayloadController:
         else:
             a = self.rate_alpha
         R = st.R if R_frame is None else R_frame
-        force, moment, wrench, acc, wdot = _pid_step(
-            des.pos, des.vel, des.acc, des.euler, des.euler_rate, des.euler_acc,
-            st.pos, st.vel, st.euler, st.omega, np.ascontiguousarray(R),
-            self.vel_f, self.omega_f, self.int_p, self.int_a, a, self.dt, not self.hold_integrators,
-            self.m, self.J, self.kp_p, self.kd_p, self.ki_p, self.kp_a, self.kd_a, self.ki_a, self.lim_p, self.lim_a,
-        )
+        force, moment, wrench, acc, wdot = pid_update(
+            self.kernel_state(), des.pos, des.vel, des.acc, des.euler, des.euler_rate, des.euler_acc,
+            st.pos, st.vel, st.euler, st.omega, np.ascontiguousarray(R), a,
+        )  # fmt: skip
         return PayloadCommand(force, moment, wrench, acc, wdot)
+
+    def kernel_state(self) -> PidState:
+        """Gains and the state arrays (shared, updated in place) — after the first update."""
+        if self.vel_f is None:
+            raise RuntimeError("PayloadController.kernel_state: the rate filters start on the first update")
+        return PidState(self.m, self.J, self.kp_p, self.kd_p, self.ki_p, self.kp_a, self.kd_a, self.ki_a, self.lim_p,
+                        self.lim_a, float(self.rate_alpha), self.dt, self.vel_f, self.omega_f, self.int_p, self.int_a,
+                        self.hold)  # fmt: skip

@@ -44,11 +44,11 @@ from __future__ import annotations
 import math
 import os
 import sys
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
+from multilift_mj import storage
 from multilift_mj.constants import (
     AIR_DENSITY,
     CONTAINER_REF_AREA_M2,
@@ -174,17 +174,7 @@ def generate_table(path: str | os.PathLike[str] = DEFAULT_TABLE) -> Path:
             # round then +0.0 so that no "-0.00000000" appears (stable, diff-friendly text)
             vals = ",".join(f"{round(float(c), 8) + 0.0:.8f}" for c in coef[i, j])
             lines.append(f"{a:.1f},{b:.1f},{vals}")
-    text = "\n".join(lines) + "\n"
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    os.chmod(tmp, 0o644)  # mkstemp creates 0600; the table is a shipped data file
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    storage.write_text(path, "\n".join(lines) + "\n")  # UTF-8, "\n" line ends, mode 0644
     return path
 
 
@@ -318,6 +308,15 @@ class ContainerAero:
         return (
             (1 - s) * (1 - t) * c[i, j] + (1 - s) * t * c[i, j + 1] + s * (1 - t) * c[i + 1, j] + s * t * c[i + 1, j + 1]
         )
+
+    def kernel_table(self):
+        """This table as the compiled force hook reads it (`native.AeroTable`): the same
+        grid, interpolation and reference quantities as `force_moment_body`."""
+        from multilift_mj.physics.native import AeroTable
+
+        table = np.ascontiguousarray(self.coefficients.reshape(-1, 6), dtype=np.float64)
+        return AeroTable(table, self._a0, self._b0, self._inv_da, self._inv_db, self._imax, self._jmax, self._nb,
+                         0.5 * AIR_DENSITY * CONTAINER_REF_AREA_M2, CONTAINER_REF_LENGTH_M, _V_EPS)  # fmt: skip
 
     def force_moment_body(self, v_air_body: np.ndarray, rho: float = AIR_DENSITY) -> tuple[np.ndarray, np.ndarray]:
         """Aerodynamic force and moment on the container (called every physics step).

@@ -23,6 +23,7 @@ from multilift_mj import frames
 from multilift_mj.constants import AIR_DENSITY, HELI_FLAT_PLATE_AREA_M2
 from multilift_mj.geometry import cross_rows
 from multilift_mj.model import ModelIndex
+from multilift_mj.physics import native
 
 
 class ForceHook:
@@ -52,20 +53,13 @@ class ForceHook:
         self._hq = idx.heli_qvel[:, None] + np.arange(3)[None, :]
         self._aero_fm = np.zeros(6)
         self._aero_on = aero is not None
-        from multilift_mj.physics import native
-
         self.native = native.AVAILABLE
         if self.native:
-            self._kernel = native.hook_kernel
-            self._table = native.aero_table_args(aero)
-            self._cable_ids = idx.cable.astype(np.int64)
-            self._attach = idx.attach_site.astype(np.int64)
-            self._hooks = idx.hook_site.astype(np.int64)
-            self._heli_bodies = idx.heli_body.astype(np.int64)
-            self._heli_qvel = idx.heli_qvel.astype(np.int64)
-            self._aero6 = self._aero_fm
-            self._tension_buf = np.zeros(self.n)
-            self._dir_buf = np.zeros((self.n, 3))
+            self._table = aero.kernel_table() if aero is not None else native.no_aero_table()
+            self._ids = tuple(np.ascontiguousarray(a, dtype=np.int64) for a in (idx.cable, idx.attach_site, idx.hook_site, idx.heli_body, idx.heli_qvel))
+            #: Output buffers of the compiled kernel, overwritten every physics step.
+            self.tension_buf = np.zeros(self.n)
+            self.direction_buf = np.zeros((self.n, 3))
             self._damping = np.zeros(self.n)
 
     def set_wind(self, payload_ned: np.ndarray, heli_ned: np.ndarray) -> None:
@@ -83,31 +77,26 @@ class ForceHook:
         else:
             self.apply_python(d)
 
-    def _views(self, d: mujoco.MjData) -> tuple:
-        """MjData arrays as numpy views, fetched once per MjData (each attribute access
-        of the bindings costs about a microsecond; the views stay valid)."""
-        if getattr(self, "_views_of", None) is not d:
-            self._views_of = d
-            self._v = (d.ten_length, d.ten_velocity, d.site_xpos, d.xipos, d.xmat, d.qvel, d.xfrc_applied)
-        return self._v
-
-    def kernel_args(self, d: mujoco.MjData) -> tuple:
-        """The arguments of `native.hook_kernel` for this MjData, in order (views and
-        preallocated buffers: the compiled run loop calls the kernel with them too)."""
-        ten_length, ten_velocity, site_xpos, xipos, xmat, qvel, xfrc = self._views(d)
-        return (
-            ten_length, ten_velocity, self._cable_ids, site_xpos, self._attach, self._hooks,
-            xipos, xmat, qvel, xfrc, self._heli_bodies, self._heli_qvel,
-            self._pb, self._pq, self.L0, self.k, self.c, self.wind_payload_mj, self.wind_heli_mj,
-            self._aero_on, self.heli_drag, self._drag_k, *self._table,
-            self._tension_buf, self._damping, self._dir_buf, self._aero6,
-        )  # fmt: skip
+    def kernel_state(self, d: mujoco.MjData) -> native.HookState:
+        """`native.hook_kernel`'s state for this MjData (views fetched once per MjData,
+        since each attribute access of the bindings costs about a microsecond; the
+        views stay valid; the compiled run loop calls the kernel with it too)."""
+        if getattr(self, "_state_of", None) is not d:
+            cable, attach, hooks, heli_bodies, heli_qvel = self._ids
+            self._state_of = d
+            self._state = native.HookState(
+                d.ten_length, d.ten_velocity, cable, d.site_xpos, attach, hooks, d.xipos, d.xmat, d.qvel, d.xfrc_applied,
+                heli_bodies, heli_qvel, int(self._pb), int(self._pq), self.L0, self.k, self.c, self.wind_payload_mj,
+                self.wind_heli_mj, self._aero_on, bool(self.heli_drag), self._drag_k, self._table,
+                self.tension_buf, self._damping, self.direction_buf, self._aero_fm,
+            )  # fmt: skip
+        return self._state
 
     def _call_native(self, d: mujoco.MjData) -> None:
         # Results go to preallocated buffers: `tension`, `direction_mj` are overwritten
         # every physics step (copy them to keep them).
-        self._kernel(*self.kernel_args(d))
-        self.tension, self.direction_mj = self._tension_buf, self._dir_buf
+        native.hook_kernel(self.kernel_state(d))
+        self.tension, self.direction_mj = self.tension_buf, self.direction_buf
         self.damping_tension = self._damping
 
     @property

@@ -12,19 +12,25 @@ the body FLU ↔ FRD sign flip of y and z around the aero table lookup, which mi
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 
 from multilift_mj.jit import AVAILABLE, njit  # noqa: F401  (AVAILABLE re-exported)
 
 
+#: mjtState bit of the simulation time (mjtype.h: mjSTATE_TIME = 1 << 0).
+MJSTATE_TIME = 1
+
+
 def _mujoco_c_api():
-    """mj_step1/mj_step2 of the libmujoco the Python bindings loaded, callable from
-    compiled code with the `_address` of an MjModel and an MjData (resolved by symbol
-    name, so compiled functions that call them can be cached on disk). (None, None)
-    when numba or the shared library is not available."""
+    """mj_step1, mj_step2 and mj_getState of the libmujoco the Python bindings loaded,
+    callable from compiled code with the `_address` of an MjModel and an MjData (and,
+    for mj_getState, the address of a float64 buffer), resolved by symbol name so that
+    compiled functions calling them can be cached on disk. (None, None, None) when
+    numba or the shared library is not available."""
     if not AVAILABLE:
-        return None, None
+        return None, None, None
     import glob
     import os
 
@@ -34,54 +40,79 @@ def _mujoco_c_api():
 
     libs = sorted(glob.glob(os.path.join(os.path.dirname(mujoco.__file__), "libmujoco*.so*")))
     if not libs:  # pragma: no cover - other platforms' library names
-        return None, None
+        return None, None, None
     llvm.load_library_permanently(libs[0])
-    signature = types.void(types.uint64, types.uint64)  # (const mjModel*, mjData*)
-    return types.ExternalFunction("mj_step1", signature), types.ExternalFunction("mj_step2", signature)
+    step = types.void(types.uint64, types.uint64)  # (const mjModel*, mjData*)
+    # void mj_getState(const mjModel* m, const mjData* d, mjtNum* state, int sig); pointers as addresses
+    get_state = types.void(types.uint64, types.uint64, types.uint64, types.int32)
+    return (types.ExternalFunction("mj_step1", step), types.ExternalFunction("mj_step2", step),
+            types.ExternalFunction("mj_getState", get_state))  # fmt: skip
 
 
-mj_step1, mj_step2 = _mujoco_c_api()
+mj_step1, mj_step2, mj_getState = _mujoco_c_api()
 
 
-def mjdata_time_view(d) -> np.ndarray | None:
-    """A (1,) float64 view of ``d.time`` in the mjData struct, for compiled code that
-    steps MuJoCo itself (MuJoCo may reset the data, time included, on a bad state).
+class AeroTable(NamedTuple):
+    """A ContainerAero coefficient table as the kernel reads it (`aero_table`)."""
 
-    The offset of ``time`` is found by writing two probe values through the bindings
-    and reading the struct's header from its start, 64 doubles at a time, up to the
-    first offset holding both (``time`` sits in the header, before hundreds of pointer
-    fields, so these reads stay inside the struct). None if not found."""
-    import ctypes
+    table: np.ndarray  # (na·nb, 6) CX, CY, CZ, Cl, Cm, Cn on the (α, β) grid
+    a0: float
+    b0: float
+    inv_da: float
+    inv_db: float
+    imax: int
+    jmax: int
+    nb: int
+    half_rho_S: float
+    ell: float
+    v_eps: float
 
-    base = int(d._address)
-    saved = d.time
-    probes = (1234.5678901234567, -9876.543210987654)
-    chunk = 64
-    try:
-        for start in range(0, 1 << 20, chunk):
-            d.time = probes[0]
-            block = (ctypes.c_double * chunk).from_address(base + 8 * start)
-            hits = [i for i in range(chunk) if block[i] == probes[0]]
-            if not hits:
-                continue
-            d.time = probes[1]
-            hits = [i for i in hits if block[i] == probes[1]]
-            if hits:
-                view = np.ctypeslib.as_array((ctypes.c_double * 1).from_address(base + 8 * (start + hits[0])))
-                d.time = saved
-                return view if view[0] == saved else None
-        return None
-    finally:
-        d.time = saved
+
+class HookState(NamedTuple):
+    """Everything `hook_kernel` reads and writes: MjData views, resolved ids, cable
+    constants, the wind (MuJoCo world frame, set each control step) and output buffers."""
+
+    ten_length: np.ndarray
+    ten_velocity: np.ndarray
+    cable_ids: np.ndarray
+    site_xpos: np.ndarray
+    attach_ids: np.ndarray
+    hook_ids: np.ndarray
+    xipos: np.ndarray
+    xmat: np.ndarray
+    qvel: np.ndarray
+    xfrc: np.ndarray
+    heli_bodies: np.ndarray
+    heli_qvel: np.ndarray
+    payload_body: int
+    payload_qvel: int
+    L0: float
+    k: float
+    c: float
+    wind_p: np.ndarray  # (3,) payload wind, MuJoCo world
+    wind_h: np.ndarray  # (N, 3) helicopter wind, MuJoCo world
+    aero_on: bool
+    drag_on: bool
+    drag_k: float
+    aero: AeroTable
+    out_tension: np.ndarray
+    out_damping: np.ndarray
+    out_dir: np.ndarray
+    out_aero: np.ndarray  # (6,) body-frame (FRD) aero force and moment
 
 
 @njit
-def hook_kernel(
-    ten_length, ten_velocity, cable_ids, site_xpos, attach_ids, hook_ids, xipos, xmat, qvel, xfrc,
-    heli_bodies, heli_qvel, payload_body, payload_qvel, L0, k, c, wind_p, wind_h,
-    aero_on, drag_on, drag_k, table, a0, b0, inv_da, inv_db, imax, jmax, nb, half_rho_S, ell, v_eps,
-    out_tension, out_damping, out_dir, out_aero,
-):  # pragma: no cover - compiled
+def hook_kernel(h):  # pragma: no cover - compiled
+    """Gated cable damping, container aerodynamics and helicopter drag into h.xfrc;
+    tensions, directions and the aero load into the output buffers."""
+    ten_length, ten_velocity, cable_ids, site_xpos = h.ten_length, h.ten_velocity, h.cable_ids, h.site_xpos
+    attach_ids, hook_ids, xipos, xmat, qvel, xfrc = h.attach_ids, h.hook_ids, h.xipos, h.xmat, h.qvel, h.xfrc
+    heli_bodies, heli_qvel, payload_body, payload_qvel = h.heli_bodies, h.heli_qvel, h.payload_body, h.payload_qvel
+    L0, k, c, wind_p, wind_h, aero_on, drag_on, drag_k = h.L0, h.k, h.c, h.wind_p, h.wind_h, h.aero_on, h.drag_on, h.drag_k
+    at = h.aero
+    table, a0, b0, inv_da, inv_db, imax, jmax, nb = at.table, at.a0, at.b0, at.inv_da, at.inv_db, at.imax, at.jmax, at.nb
+    half_rho_S, ell, v_eps = at.half_rho_S, at.ell, at.v_eps
+    out_tension, out_damping, out_dir, out_aero = h.out_tension, h.out_damping, h.out_dir, h.out_aero
     n = cable_ids.shape[0]
     fx = 0.0
     fy = 0.0
@@ -194,24 +225,8 @@ def hook_kernel(
     xfrc[pb, 5] = tz
 
 
-def aero_table_args(aero) -> tuple:
-    """The kernel's view of a ContainerAero table (same grid and interpolation)."""
-    from multilift_mj.constants import AIR_DENSITY, CONTAINER_REF_AREA_M2, CONTAINER_REF_LENGTH_M
-    from multilift_mj.physics import aero as aero_mod
+def no_aero_table() -> AeroTable:
+    """The table argument when the container aerodynamics are off (never read)."""
+    from multilift_mj.constants import CONTAINER_REF_LENGTH_M
 
-    if aero is None:
-        return (np.zeros((2, 6)), 0.0, 0.0, 1.0, 1.0, 0, 0, 1, 0.0, CONTAINER_REF_LENGTH_M, 1e-9)
-    table = np.ascontiguousarray(aero.coefficients.reshape(-1, 6), dtype=np.float64)
-    return (
-        table,
-        aero._a0,
-        aero._b0,
-        aero._inv_da,
-        aero._inv_db,
-        aero._imax,
-        aero._jmax,
-        aero._nb,
-        0.5 * AIR_DENSITY * CONTAINER_REF_AREA_M2,
-        CONTAINER_REF_LENGTH_M,
-        aero_mod._V_EPS,
-    )
+    return AeroTable(np.zeros((2, 6)), 0.0, 0.0, 1.0, 1.0, 0, 0, 1, 0.0, CONTAINER_REF_LENGTH_M, 1e-9)

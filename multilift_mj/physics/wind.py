@@ -42,13 +42,11 @@ the pair z with Cov = [[1, 1/√2], [1/√2, 1]]. Hence
 from __future__ import annotations
 
 import math
-import os
 from dataclasses import dataclass
-from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
-from multilift_mj.io import atomic_path
 from multilift_mj.jit import njit
 
 __all__ = [
@@ -59,7 +57,6 @@ __all__ = [
     "dryden_psd",
     "dryden_scales",
     "mean_wind_ned",
-    "wind_command",
 ]
 
 _FT = 0.3048  # m per international foot
@@ -426,6 +423,43 @@ def _wind_sample(mean, fallback, st, noise, dt, pos, vel, W20, floor, out):
     out[2] = mean[2] + w
 
 
+class WindState(NamedTuple):
+    """A WindModel's arrays and constants for compiled code (`wind_step`)."""
+
+    turbulence: bool
+    heli_turbulence: bool  # the helicopters' drag sees the gust too
+    mean: np.ndarray  # (3,) NED
+    fallback: np.ndarray  # (2,) gust axis when the relative wind has no direction
+    dryden_state: np.ndarray
+    dryden_noise: np.ndarray
+    W20: float
+    floor: float
+    last: np.ndarray  # (3,) the last payload sample, updated in place
+
+
+@njit
+def wind_step(ws, dt, pos, vel, heli_out):
+    """One control step's wind: returns the payload's (3,) NED (a copy) and writes the
+    helicopters' (N, 3) into heli_out (as `WindModel.sample` and `helicopter_wind_ned`).
+    The Dryden noise block must hold one step's numbers (`DrydenTurbulence.ensure_noise`)."""
+    if ws.turbulence:
+        _wind_sample(ws.mean, ws.fallback, ws.dryden_state, ws.dryden_noise, dt, pos, vel, ws.W20, ws.floor, ws.last)
+        wind = ws.last.copy()
+    else:
+        wind = ws.mean.copy()
+    src = ws.last if ws.heli_turbulence else ws.mean
+    for i in range(heli_out.shape[0]):
+        for j in range(3):
+            heli_out[i, j] = src[j]
+    return wind
+
+
+@njit
+def wind_needs_noise(ws):
+    """Whether the Dryden noise block holds less than one step's numbers."""
+    return ws.turbulence and ws.dryden_state[_NOISE_POS] + 5 > ws.dryden_noise.size
+
+
 class WindModel:
     """Mean wind + Dryden turbulence at the payload, in NED.
 
@@ -492,6 +526,19 @@ class WindModel:
         _wind_sample(self.mean_ned, self._fallback, gen.state, gen.noise, float(dt), np.asarray(payload_pos_ned, float), np.asarray(payload_vel_ned, float), gen.W20_mps, gen.airspeed_floor_mps, self._last)
         return self._last.copy()
 
+    def kernel_state(self) -> WindState:
+        """The arrays the compiled loop advances in place."""
+        gen = self.dryden
+        return WindState(self.turbulence, self.apply_to_helicopters, self.mean_ned, self._fallback, gen.state, gen.noise,
+                         float(gen.W20_mps), float(gen.airspeed_floor_mps), self._last)  # fmt: skip
+
+    def step(self, dt: float, payload_pos_ned: np.ndarray, payload_vel_ned: np.ndarray, heli_out: np.ndarray) -> np.ndarray:
+        """`wind_step` from Python (after `reset`): the payload's wind (3,) NED, and the
+        helicopters' into heli_out (N, 3)."""
+        if self.turbulence:
+            self.dryden.ensure_noise()
+        return wind_step(self.kernel_state(), float(dt), payload_pos_ned, payload_vel_ned, heli_out)
+
     def reset(self, payload_pos_ned: np.ndarray, payload_vel_ned: np.ndarray) -> np.ndarray:
         """Stationary start of the turbulence; returns the initial wind (3,) NED, m/s."""
         if not self.turbulence:
@@ -522,86 +569,3 @@ class WindModel:
             return self._mean_tile
         return np.tile(self._last, (n_helicopters, 1))
 
-
-def wind_command(
-    W20_mps: float,
-    altitude_m: float,
-    airspeed_mps: float,
-    duration_s: float,
-    dt_s: float,
-    seed: int,
-    out_dir: str | os.PathLike[str],
-) -> Path:
-    """Generate a Dryden gust series and check it against the theory, on disk.
-
-    Writes `out_dir/wind.npz` (arrays t (K,) s; u, v, w (K,) m/s in the gust axes;
-    scalars W20_mps, altitude_m, airspeed_mps (floored), dt_s, seed, L_u_m, L_v_m,
-    L_w_m, sigma_u, sigma_v, sigma_w) and `out_dir/wind_psd.png` (time series and the
-    one-sided Welch PSD of u, v, w against 2π Φ(2π f)). Both are written atomically.
-
-    Returns:
-        Path of wind.npz.
-    """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    from scipy.signal import welch
-
-    if not (duration_s > 0 and dt_s > 0 and duration_s >= 2 * dt_s):
-        raise ValueError(f"need duration_s >= 2 dt_s > 0, got duration_s={duration_s!r}, dt_s={dt_s!r}")
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    gen = DrydenTurbulence(W20_mps, seed)
-    V = max(float(airspeed_mps), gen.airspeed_floor_mps)
-    n = int(round(duration_s / dt_s))
-    gusts = np.empty((n, 3))
-    gusts[0] = gen.reset(altitude_m, V)
-    for k in range(1, n):
-        gusts[k] = gen.step(dt_s, altitude_m, V)
-    t = np.arange(n) * dt_s
-    sc = dryden_scales(altitude_m, W20_mps)
-
-    npz_path = out / "wind.npz"
-    with atomic_path(npz_path) as tmp, open(tmp, "wb") as fh:
-        np.savez(
-            fh, t=t, u=gusts[:, 0], v=gusts[:, 1], w=gusts[:, 2],
-            W20_mps=W20_mps, altitude_m=altitude_m, airspeed_mps=V, dt_s=dt_s, seed=seed,
-            L_u_m=sc.L_u_m, L_v_m=sc.L_v_m, L_w_m=sc.L_w_m,
-            sigma_u=sc.sigma_u, sigma_v=sc.sigma_v, sigma_w=sc.sigma_w,
-        )  # fmt: skip
-
-    # Welch segments: a power of two spanning ≥ 20 L_u/V (resolves the slowest corner
-    # ω = V/L_u), but at most n/8 so that at least ~8 segments are averaged.
-    wanted = 2 ** math.ceil(math.log2(max(256.0, 20.0 * sc.L_u_m / V / dt_s)))
-    nperseg = max(min(wanted, n // 8), min(n, 16))
-    fig, axes = plt.subplots(2, 3, figsize=(13, 7), constrained_layout=True)
-    names = ("u", "v", "w")
-    sigmas = (sc.sigma_u, sc.sigma_v, sc.sigma_w)
-    for i, name in enumerate(names):
-        ax = axes[0, i]
-        ax.plot(t, gusts[:, i], lw=0.6)
-        ax.axhline(sigmas[i], color="k", ls="--", lw=0.8)
-        ax.axhline(-sigmas[i], color="k", ls="--", lw=0.8, label="±σ")
-        ax.set(xlabel="t (s)", ylabel=f"{name} (m/s)",
-               title=f"{name}: std {gusts[:, i].std():.3f} vs σ {sigmas[i]:.3f} m/s")  # fmt: skip
-        ax.legend(loc="upper right")
-        f, P = welch(gusts[:, i], fs=1.0 / dt_s, nperseg=nperseg)
-        f, P = f[1:], P[1:]
-        theory = 2.0 * math.pi * dryden_psd(2.0 * math.pi * f, sc, V)[i]
-        ax = axes[1, i]
-        ax.loglog(f, P, lw=0.8, label="Welch (one-sided)")
-        ax.loglog(f, theory, "k--", lw=1.0, label="2π Φ(2πf), MIL-F-8785C")
-        ax.set(xlabel="f (Hz)", ylabel=f"PSD {name} ((m/s)²/Hz)")
-        ax.legend(loc="lower left")
-    fig.suptitle(
-        f"Dryden turbulence: W20 = {W20_mps:g} m/s, h = {altitude_m:g} m, V = {V:g} m/s, "
-        f"dt = {dt_s:g} s, seed {seed}"
-    )
-    png_path = out / "wind_psd.png"
-    try:
-        with atomic_path(png_path) as tmp, open(tmp, "wb") as fh:
-            fig.savefig(fh, format="png", dpi=110)
-    finally:
-        plt.close(fig)
-    return npz_path

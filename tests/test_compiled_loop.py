@@ -1,4 +1,4 @@
-"""The compiled run loop (fastloop) against the readable Python loop (sim).
+"""The compiled run loop (run.compiled) against the readable Python loop (run.simulation).
 
 Both perform the same control step with the same compiled kernels on the same state,
 so every recorded number must agree to round-off, whichever way a step went: the
@@ -11,31 +11,31 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import multilift_mj.fastloop as fl
+import multilift_mj.run.compiled as fl
 from multilift_mj.config import load_scenario
 from multilift_mj.physics import native
-from multilift_mj.sim import ExitStatus, Simulation
+from multilift_mj.run import ExitStatus, Simulation, StepProbe
 
 pytestmark = pytest.mark.skipif(not native.AVAILABLE, reason="numba not available")
 
 
 def _run(sc, compiled: bool, progress=None):
-    sim = Simulation(sc.replace(**{"sim.compiled_loop": compiled}))
-    assert sim.compiled_loop_available() is compiled
+    sim = Simulation(sc, loop="compiled" if compiled else "python")
+    assert sim.uses_compiled_loop() is compiled
     return sim, sim.run(progress)
 
 
 def _codes(monkeypatch) -> list[int]:
     """Record the compiled kernel's return codes."""
     codes: list[int] = []
-    kernel = fl.FastLoop._kernel
+    kernel = fl.CompiledLoop._kernel
 
     def counting(self, step):
         code = kernel(self, step)
         codes.append(code)
         return code
 
-    monkeypatch.setattr(fl.FastLoop, "_kernel", counting)
+    monkeypatch.setattr(fl.CompiledLoop, "_kernel", counting)
     return codes
 
 
@@ -43,11 +43,11 @@ def _stopped_runs(sc, t_stop: float) -> list:
     """(compiled, Python) runs whose progress callback requests a stop once t ≥ t_stop."""
     runs = []
     for compiled in (True, False):
-        sim = Simulation(sc.replace(**{"sim.compiled_loop": compiled}))
+        sim = Simulation(sc, loop="compiled" if compiled else "python")
 
         def progress(t, sim=sim):
             if t >= t_stop:
-                sim._stop_requested = True
+                sim.stop_requested = True
 
         runs.append(sim.run(progress))
     return runs
@@ -129,16 +129,34 @@ def test_failed_check_and_interrupt_match():
     assert_same_run(*runs)
 
 
-def test_patched_controllers_use_the_python_loop():
-    """A probe on a layer (as analyze moment-response and bench install) must see every call."""
-    sim = Simulation(load_scenario("hover_mc_cable_angle").replace(**{"sim.duration_s": 1.0}))
-    assert sim.compiled_loop_available()
-    calls = []
-    update = sim.payload_ctrl.update
-    sim.payload_ctrl.update = lambda *a: calls.append(1) or update(*a)
-    assert not sim.compiled_loop_available()
-    sim.run()
-    assert len(calls) == 50
+def test_probe_uses_the_python_loop_and_sees_every_step():
+    """A StepProbe (analyze moment-response, the bench's per-call timings) must see every
+    call, so it implies the Python loop; the command it returns replaces the top layer's."""
+    sc = load_scenario("hover_mc_cable_angle").replace(**{"sim.duration_s": 1.0})
+    assert Simulation(sc).uses_compiled_loop()
+    calls, timings = [], []
+
+    def top(sim, obs, des, cmd):
+        calls.append(obs.t)
+        cmd.wrench_body[5] += 100.0  # a yaw moment probe: must reach the allocation
+        return cmd
+
+    def allocation(sim, wrench, res, seconds):
+        timings.append((wrench[5], seconds))
+
+    sim = Simulation(sc, probe=StepProbe(top=top, allocation=allocation))
+    assert not sim.uses_compiled_loop()
+    res = sim.run()
+    assert len(calls) == 50 and len(timings) == 50
+    assert all(s > 0 for _, s in timings)
+    plain = Simulation(sc, loop="python").run()
+    # The probe's command is what the allocator was asked for and what was recorded.
+    np.testing.assert_array_equal([w for w, _ in timings], res.timeseries["wrench_cmd"][:-1, 5])
+    assert res.timeseries["wrench_cmd"][0, 5] - plain.timeseries["wrench_cmd"][0, 5] == pytest.approx(100.0, abs=1e-9)
+    with pytest.raises(ValueError, match="Python loop"):
+        Simulation(sc, loop="compiled", probe=StepProbe(top=top))
+    with pytest.raises(ValueError, match="loop"):
+        Simulation(sc, loop="fast")
 
 
 def test_stop_request_is_seen_when_python_answers_every_step():
@@ -164,7 +182,7 @@ def test_mujoco_reset_mid_run_matches(duration):
     sc = load_scenario("hover_mc_cable_angle").replace(**{"sim.duration_s": duration})
     runs = []
     for compiled in (True, False):
-        sim = Simulation(sc.replace(**{"sim.compiled_loop": compiled}))
+        sim = Simulation(sc, loop="compiled" if compiled else "python")
         kicked = []
 
         def progress(t, sim=sim, kicked=kicked):
@@ -180,7 +198,6 @@ def test_mujoco_reset_mid_run_matches(duration):
 def test_compiled_loop_guards(monkeypatch):
     import multilift_mj.jit as jit
     from multilift_mj.control.allocation import CableForceAllocator
-    from multilift_mj.control.payload import PayloadController
     from multilift_mj.geometry import attachment_points
 
     # The disk cache is keyed on every source file: an edit in any module the loop
@@ -188,16 +205,29 @@ def test_compiled_loop_guards(monkeypatch):
     assert jit.CACHE_DIR.name == f"numba-{jit._source_hash()}"
     assert str(fl._run_steps._cache._cache_path).startswith(str(jit.CACHE_DIR))
     sc = load_scenario("hover_mc_cable_angle").replace(**{"sim.duration_s": 1.0})
-    # No MuJoCo C API (another platform's library name): the Python loop.
-    monkeypatch.setattr(native, "mj_step1", None)
-    assert not Simulation(sc).compiled_loop_available()
+    # No MuJoCo C API (another platform's library name): the Python loop, and an error
+    # where the compiled loop is asked for explicitly.
+    monkeypatch.setattr(fl, "mj_getState", None)
+    assert not Simulation(sc).uses_compiled_loop()
+    with pytest.raises(RuntimeError, match="mj_getState"):
+        Simulation(sc, loop="compiled").uses_compiled_loop()
     monkeypatch.undo()
-    # A class-level patch of a layer the kernel replaces: the Python loop.
-    monkeypatch.setattr(PayloadController, "update", lambda self, *a: None)
-    assert not Simulation(sc).compiled_loop_available()
-    monkeypatch.undo()
-    assert Simulation(sc).compiled_loop_available()
-    # kernel_args of a fresh allocator (no cable angle yet) is safe: nothing to answer.
+    # The config key and the explicit options.
+    assert Simulation(sc).uses_compiled_loop()
+    assert not Simulation(sc.replace(**{"sim.compiled_loop": False})).uses_compiled_loop()
+    assert Simulation(sc.replace(**{"sim.compiled_loop": False}), loop="compiled").uses_compiled_loop()
+    assert not Simulation(sc, loop="python").uses_compiled_loop()
+    # kernel_state of a fresh allocator (no cable angle yet) is safe: nothing to answer.
     fresh = CableForceAllocator(attachment_points(4))
     forces = np.zeros((4, 3))
-    assert not fl.al.compiled_allocate(np.ones(6), fresh.kernel_args(), forces)
+    assert not fl.al.compiled_allocate(np.ones(6), fresh.kernel_state(), forces)
+
+
+def test_time_is_read_through_mujoco_api():
+    """mj_getState(mjSTATE_TIME) from compiled code returns d.time (the loop's clock)."""
+    sim = Simulation(load_scenario("hover_mc_cable_angle").replace(**{"sim.duration_s": 1.0}))
+    sim.data.time = 12.345678901234567
+    parts = fl.MjState(np.uint64(sim.model._address), np.uint64(sim.data._address), buf := np.zeros(1), np.uint64(buf.ctypes.data),
+                       sim.data.qpos, sim.data.qvel, sim.data.ctrl, sim.data.warning.number, 0, 0, sim.heli_q, sim.heli_v,
+                       sim.heli_q, sim.heli_v[:, 0].copy(), 1, 0.02)  # fmt: skip
+    assert fl._mj_time(parts) == 12.345678901234567

@@ -1,17 +1,20 @@
-"""Recorder: the time series of a run and its summary (SPEC §5 output contract)."""
+"""Recorder: the time series of a run, its summary and the RunResult (SPEC §5 output contract)."""
 
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Any
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 
 from multilift_mj import frames
 from multilift_mj.jit import njit
+from multilift_mj.model import model_xml
+from multilift_mj.run.step import ExitStatus, Observation
 
 if TYPE_CHECKING:
-    from multilift_mj.sim import ExitStatus, Observation, RunResult, Simulation
+    from multilift_mj.run.simulation import Simulation
 
 #: Keys of timeseries.npz fixed by the SPEC §5 contract (extra keys may follow).
 TIMESERIES_KEYS = (
@@ -40,6 +43,72 @@ def track_extremes(t: float, tension: np.ndarray, t_loss: float, max_t: np.ndarr
             max_t[i] = x
         if t > t_loss and (x < min_t[i] or x != x):
             min_t[i] = x
+
+
+_NO_REF = np.zeros((1, 3))
+_NO_WRENCH = np.zeros(6)
+
+
+class RecorderState(NamedTuple):
+    """The recorder's buffers (rows = samples) and extremes, for `record_sample`."""
+
+    every: int
+    t_loss: float
+    max_tension: np.ndarray
+    min_tension: np.ndarray
+    t: np.ndarray
+    payload_pos: np.ndarray
+    payload_pos_des: np.ndarray
+    payload_vel: np.ndarray
+    payload_euler: np.ndarray
+    payload_euler_des: np.ndarray
+    heli_pos: np.ndarray
+    heli_pos_des: np.ndarray
+    tension: np.ndarray
+    cable_force_cmd: np.ndarray
+    wrench_cmd: np.ndarray
+    wind: np.ndarray
+    qpos: np.ndarray
+    payload_omega: np.ndarray
+    heli_vel: np.ndarray
+    alloc_feasible: np.ndarray
+    aero_force_body: np.ndarray
+
+
+@njit
+def record_sample(rs, k, t, pos, vel, euler, omega, des_pos, des_euler, hpos, hvel, tension, wind, qpos, aero6,
+                  ref_pos, forces, wrench, feasible, commanded):  # fmt: skip
+    """Row k of the buffers. Without this step's commands (`commanded` False: the final
+    sample of a run), the previous row's commands are held."""
+    rs.t[k] = t
+    for j in range(3):
+        rs.payload_pos[k, j] = pos[j]
+        rs.payload_vel[k, j] = vel[j]
+        rs.payload_euler[k, j] = euler[j]
+        rs.payload_omega[k, j] = omega[j]
+        rs.payload_pos_des[k, j] = des_pos[j]
+        rs.payload_euler_des[k, j] = des_euler[j]
+        rs.wind[k, j] = wind[j]
+        rs.aero_force_body[k, j] = aero6[j]
+    for i in range(tension.shape[0]):
+        rs.tension[k, i] = tension[i]
+        for j in range(3):
+            rs.heli_pos[k, i, j] = hpos[i, j]
+            rs.heli_vel[k, i, j] = hvel[i, j]
+    for j in range(qpos.size):
+        rs.qpos[k, j] = qpos[j]
+    if commanded:
+        for i in range(tension.shape[0]):
+            for j in range(3):
+                rs.heli_pos_des[k, i, j] = ref_pos[i, j]
+                rs.cable_force_cmd[k, i, j] = forces[i, j]
+        for j in range(6):
+            rs.wrench_cmd[k, j] = wrench[j]
+        rs.alloc_feasible[k] = feasible
+    elif k > 0:
+        rs.heli_pos_des[k] = rs.heli_pos_des[k - 1]
+        rs.cable_force_cmd[k] = rs.cable_force_cmd[k - 1]
+        rs.wrench_cmd[k] = rs.wrench_cmd[k - 1]
 
 
 class Recorder:
@@ -79,42 +148,30 @@ class Recorder:
         """Per-physics-step tension extremes (a slack cable between control steps counts)."""
         track_extremes(t, tension, self.t_loss, self.max_tension, self.min_tension)
 
-    def record(self, step: int, obs: "Observation", out: dict[str, Any] | None, wind: np.ndarray) -> None:
+    def kernel_state(self) -> RecorderState:
+        b = self.buf
+        return RecorderState(int(self.every), float(self.t_loss), self.max_tension, self.min_tension,
+                             *(b[name] for name in RecorderState._fields[4:]))  # fmt: skip
+
+    def record(self, step: int, obs: Observation, out: dict[str, Any] | None, wind: np.ndarray) -> None:
         """Record control step `step` if it falls on the recording grid (every
         `sim.record_every` steps) or is the last one (out is None). Extremes of the
         tensions are tracked at every step regardless."""
         self.track_physics(obs.t, obs.tension)
         if out is not None and step % self.every:
             return
-        b, k, sim = self.buf, self.k, self.sim
+        sim, p = self.sim, obs.payload
         des = out["des"] if out is not None else sim.trajectory.sample(obs.t)
-        p = obs.payload
-        b["t"][k] = obs.t
-        b["payload_pos"][k] = p.pos
-        b["payload_vel"][k] = p.vel
-        b["payload_euler"][k] = p.euler
-        b["payload_omega"][k] = p.omega
-        b["payload_pos_des"][k] = des.pos
-        b["payload_euler_des"][k] = des.euler
-        b["heli_pos"][k] = obs.heli_pos
-        b["heli_vel"][k] = obs.heli_vel
-        b["tension"][k] = obs.tension
-        b["wind"][k] = wind
-        b["qpos"][k] = sim.data.qpos
-        b["aero_force_body"][k] = sim.hook.aero_force_body
         if out is not None:
-            b["heli_pos_des"][k] = out["ref"].pos
-            b["cable_force_cmd"][k] = out["alloc"].forces_body
-            b["wrench_cmd"][k] = out["cmd"].wrench_body
-            b["alloc_feasible"][k] = out["alloc"].feasible
-        elif k > 0:  # final sample: hold the last commands
-            for key in ("heli_pos_des", "cable_force_cmd", "wrench_cmd"):
-                b[key][k] = b[key][k - 1]
-        self.k = k + 1
+            ref, forces, wrench, feasible = out["ref"].pos, out["alloc"].forces_body, out["cmd"].wrench_body, out["alloc"].feasible
+        else:
+            ref, forces, wrench, feasible = _NO_REF, _NO_REF, _NO_WRENCH, True
+        record_sample(self.kernel_state(), self.k, obs.t, p.pos, p.vel, p.euler, p.omega, des.pos, des.euler,
+                      obs.heli_pos, obs.heli_vel, obs.tension, wind, sim.data.qpos, sim.hook.aero_force_body,
+                      ref, forces, wrench, bool(feasible), out is not None)  # fmt: skip
+        self.k += 1
 
-    def finish(self, status: "ExitStatus", wall_s: float, fallback_steps: int) -> "RunResult":
-        from multilift_mj.sim import ExitStatus, RunResult
-
+    def finish(self, status: ExitStatus, wall_s: float, fallback_steps: int) -> "RunResult":
         sim, K = self.sim, self.k
         ts = {key: v[:K] for key, v in self.buf.items()}
         pos_err = np.linalg.norm(ts["payload_pos_des"] - ts["payload_pos"], axis=1)
@@ -162,3 +219,20 @@ class Recorder:
             "config": sim.sc.to_dict(),
         }
         return RunResult(summary=summary, timeseries=ts, status=status, spec=sim.spec)
+
+
+@dataclass
+class RunResult:
+    summary: dict[str, Any]
+    timeseries: dict[str, np.ndarray]
+    status: ExitStatus
+    #: The run's MjSpec; `model_xml` is written from it on first use (sweeps never ask).
+    spec: Any = field(repr=False, default=None)
+    _xml: str | None = field(init=False, repr=False, default=None)
+
+    @property
+    def model_xml(self) -> str:
+        """The compiled model as MJCF (full precision), "" without a spec."""
+        if self._xml is None:
+            self._xml = model_xml(self.spec) if self.spec is not None else ""
+        return self._xml

@@ -1,20 +1,4 @@
-"""Monte Carlo sweeps (SPEC §6): grid cells × replicates, run in parallel, tabulated.
-
-A sweep is the cartesian product of its grid cells (every combination of the swept
-values, in the grid's key order, last key fastest) and `seeds` replicates per cell.
-Run ``c{cell:03d}_r{rep:02d}`` gets the seed
-``SeedSequence([scenario seed, cell, replicate]).generate_state(1)[0]``, so its
-numbers depend on neither the worker count nor the order the runs finish in.
-
-Output folder (default ``renders/sweeps/<scenario>/``)::
-
-    sweep.json               manifest: scenario, grid, seeds, overrides, counts, wall time
-    runs/<run_id>.json       one small record per run: swept values, seed, status
-                             ("ok" | "failed"), error ("Type: message"), summary
-                             metrics (summary.json without the config)
-    results.csv              one row per finished run, sorted by (cell, replicate)
-    tables.md                stability, mean position error, mean attitude error
-    heatmap_stability.png, heatmap_pos_err.png, heatmap_att_err.png
+"""Running a sweep (SPEC §6): executors, per-run records, resume and interruption.
 
 Who writes what: workers only compute (`run_one` returns the record); the parent
 process writes each run file atomically (temp + os.replace) as its result arrives.
@@ -27,7 +11,8 @@ Executors: local processes (`concurrent.futures.ProcessPoolExecutor`, 'spawn'
 start method, one BLAS/OpenMP thread per worker) by default; Dask distributed
 through `Client.get_executor()` — the same concurrent.futures interface — for
 ``scheduler="tcp://host:8786"`` or ``scheduler="local"`` (an in-process
-`distributed.LocalCluster`, for tests and demos).
+`distributed.LocalCluster`, for tests and demos). What a worker runs
+(`run_one`, `_worker_init`) lives at this module's import path.
 
 Failures: a run that raises is recorded as failed with its error; the rest go on.
 A local worker process that dies (segfault) breaks the process pool: the pool is
@@ -44,13 +29,7 @@ abruptly (local processes only).
 from __future__ import annotations
 
 import concurrent.futures as cf
-import csv
-import dataclasses
-import hashlib
-import io as _stdio
-import itertools
 import json
-import math
 import os
 import re
 import shlex
@@ -60,43 +39,24 @@ import sys
 import threading
 import time
 import traceback
-import typing
 from collections import deque
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Iterator, Sequence
+from typing import Any, Iterator
 
 import numpy as np
 
-from multilift_mj import io
-from multilift_mj.config import (
-    ConfigError,
-    Scenario,
-    SweepConfig,
-    apply_overrides,
-    load_scenario,
-    resolve_path,
-)
+from multilift_mj import storage
+from multilift_mj.config import ConfigError, load_scenario
+from multilift_mj.sweep.plan import FAIL_ENV, SEED_RULE, RunTask, SweepPlan, _jsonable, plan_sweep
+from multilift_mj.sweep.report import build_tables, result_rows, write_heatmaps, write_results_csv
 
-REPO_ROOT = Path(__file__).resolve().parents[1]
+REPO_ROOT = Path(__file__).resolve().parents[2]
 DEFAULT_SWEEP_ROOT = REPO_ROOT / "renders" / "sweeps"
 
-#: Metrics copied from each run's summary into results.csv, in this order.
-METRICS = ("stability_code", "mean_pos_err_m", "mean_att_err_deg", "max_tension_N", "min_separation_m", "wall_time_s")
-#: Columns after the swept keys (SPEC §6).
-RESULT_COLUMNS = ("seed",) + METRICS + ("status", "error")
-#: SPEC §5: in the tables an unstable run (stability code 1) carries this as its average errors.
-UNSTABLE_ERROR_VALUE = 1000.0
-#: Row key of the tables when it is swept (SPEC §6: rows of wind speed).
-ROW_KEY = "wind.speed_mps"
-
-FAIL_ENV = "MULTILIFT_SWEEP_FAIL_RUN"
-CRASH_ENV = "MULTILIFT_SWEEP_CRASH_RUN"
 #: Exit status of a worker killed by the crash test hook.
 _CRASH_EXIT = 70
-#: The seeding rule, stated in the manifest.
-SEED_RULE = "numpy.random.SeedSequence([scenario seed, cell, replicate]).generate_state(1)[0]"
 
 #: A pool that breaks this often before any run has come back is broken for good.
 _MAX_BREAKS_BEFORE_FIRST_RESULT = 3
@@ -105,52 +65,6 @@ _MAIN_GUARD_HINT = (
     "guard a script's call to run_sweep with `if __name__ == '__main__':`"
 )
 _RUN_FILE = re.compile(r"^c\d{3,}_r\d{2,}\.json$")
-_KEY_LABELS = {"wind.speed_mps": "V (m/s)", "cable.angle_deg": "α (°)", "cable.youngs_modulus_mpa": "E (MPa)"}
-_TABLES = (  # (file stem, metric, table heading, heat-map label, number format)
-    ("stability", "stability_code", "Stability (mean stability code: 0 stable, 0.5 a cable went slack, 1 unstable)", "stability code", "{:.2f}"),
-    ("pos_err", "mean_pos_err_m", "Average position error (m)", "position error (m)", "{:.3f}"),
-    ("att_err", "mean_att_err_deg", "Average attitude error (deg)", "attitude error (deg)", "{:.3f}"),
-)
-
-
-# --------------------------------------------------------------------------- plan
-
-
-@dataclass(frozen=True)
-class RunTask:
-    """One run, as shipped to a worker (picklable; no Scenario object inside)."""
-
-    scenario_path: str
-    #: The sweep's --set overrides followed by this cell's values (the cell wins).
-    overrides: dict[str, Any]
-    values: dict[str, Any]
-    cell: int
-    replicate: int
-    seed: int
-    run_id: str
-    #: Test hook: "" normally, "raise" or "crash" (see module docstring).
-    fail: str = ""
-
-
-@dataclass(frozen=True)
-class SweepPlan:
-    """A validated sweep: every cell has been built into a valid scenario."""
-
-    scenario: str
-    scenario_path: str
-    scenario_seed: int
-    grid: dict[str, list]
-    seeds: int
-    #: Overrides applied to every run (the caller's, less any sweep.* keys).
-    overrides: dict[str, Any]
-    cells: list[dict[str, Any]]
-    tasks: list[RunTask]
-    #: sha256 of the resolved base scenario (without [scenario] and [sweep]); resume checks it.
-    config_sha256: str
-
-    @property
-    def n_runs(self) -> int:
-        return len(self.tasks)
 
 
 @dataclass(frozen=True)
@@ -167,162 +81,6 @@ class SweepResult:
     results_csv: Path
     tables: Path
     manifest: Path
-
-
-def run_id(cell: int, replicate: int) -> str:
-    return f"c{cell:03d}_r{replicate:02d}"
-
-
-def derive_seed(scenario_seed: int, cell: int, replicate: int) -> int:
-    """Seed of one run from (scenario seed, cell index, replicate index): order-free."""
-    return int(np.random.SeedSequence([int(scenario_seed), int(cell), int(replicate)]).generate_state(1)[0])
-
-
-def _field_type(key: str) -> Any:
-    parts = key.split(".")
-    hints = typing.get_type_hints(Scenario)
-    if len(parts) != 2 or parts[0] not in hints or parts[0] in ("source", "sweep"):
-        raise ConfigError(f"--grid {key}: unknown key (expected section.key, e.g. wind.speed_mps)")
-    fields = typing.get_type_hints(hints[parts[0]])
-    if parts[1] not in fields:
-        raise ConfigError(f"--grid {key}: unknown key (known in [{parts[0]}]: {', '.join(fields)})")
-    return fields[parts[1]]
-
-
-def _parse_scalar(text: str) -> Any:
-    import tomllib
-
-    try:
-        return tomllib.loads(f"v = {text}")["v"]
-    except tomllib.TOMLDecodeError:
-        return text  # bare word: a string, as with --set
-
-
-def parse_grid_arg(text: str) -> tuple[str, list]:
-    """'cable.angle_deg=33,35' → ('cable.angle_deg', [33.0, 35.0]).
-
-    Values are TOML scalars (bare words are strings), converted to the key's type
-    (an integer given for a float key becomes a float). Raises ConfigError on a
-    malformed argument or an unknown key; whether the values are allowed is checked
-    when the sweep is planned.
-    """
-    if "=" not in text:
-        raise ConfigError(f"--grid {text!r}: expected key=v1,v2,…")
-    key, _, rest = text.partition("=")
-    key = key.strip()
-    if not key:
-        raise ConfigError(f"--grid {text!r}: missing key before '='")
-    typ = _field_type(key)
-    if typing.get_origin(typ) is tuple:
-        raise ConfigError(f"--grid {key}: list-valued keys cannot be swept from the command line; use the scenario's [sweep] table")
-    items = [s.strip() for s in rest.split(",")]
-    if not rest.strip() or any(not s for s in items):
-        raise ConfigError(f"--grid {text!r}: expected a comma-separated list of values after '='")
-    values = []
-    for s in items:
-        v = _parse_scalar(s)
-        if typ is float and isinstance(v, int) and not isinstance(v, bool):
-            v = float(v)
-        if typ in (int, float) and (isinstance(v, bool) or not isinstance(v, (int, float))):
-            raise ConfigError(f"--grid {key} = {s!r}: expected a number")
-        values.append(v)
-    return key, values
-
-
-def _jsonable(obj: Any) -> Any:
-    """Tuples → lists etc., so manifests compare equal after a JSON round trip."""
-    return json.loads(json.dumps(obj, default=str))
-
-
-def _config_hash(sc: Scenario) -> str:
-    d = sc.to_dict()
-    d.pop("scenario", None)
-    d.pop("sweep", None)
-    return hashlib.sha256(json.dumps(d, sort_keys=True, default=str).encode()).hexdigest()
-
-
-def _hook_ids(var: str) -> set[str]:
-    return {s.strip() for s in os.environ.get(var, "").split(",") if s.strip()}
-
-
-def plan_sweep(
-    scenario: str | Path,
-    *,
-    grid: dict[str, list] | None = None,
-    seeds: int | None = None,
-    overrides: dict[str, Any] | None = None,
-) -> SweepPlan:
-    """Resolve grid and seeds and build every cell's scenario; ConfigError on bad input.
-
-    `grid` entries replace the scenario's [sweep] grid key by key (keys not named
-    keep the scenario's values; new keys are appended). Nothing is run or written.
-    """
-    user_overrides = dict(overrides or {})
-    path = resolve_path(scenario)
-    base = load_scenario(path, user_overrides or None)
-    run_overrides = {k: v for k, v in user_overrides.items() if not k.startswith("sweep.")}
-
-    merged: dict[str, Any] = {k: list(v) for k, v in base.sweep.grid.items()}
-    for key, values in (grid or {}).items():
-        merged[key] = values
-    n_seeds = base.sweep.seeds if seeds is None else seeds
-    if isinstance(n_seeds, bool) or not isinstance(n_seeds, int) or n_seeds < 1:
-        raise ConfigError(f"--seeds = {n_seeds!r}: must be an integer >= 1")
-
-    bare = dataclasses.replace(base, sweep=SweepConfig())
-    norm: dict[str, list] = {}
-    for key, values in merged.items():
-        _field_type(key)
-        if key == "sim.seed":
-            raise ConfigError("--grid sim.seed: run seeds are derived from (sim.seed, cell, replicate); use --seeds N")
-        if key in run_overrides:
-            raise ConfigError(f"--set {key}: the key is also swept; give its values with --grid {key}=…")
-        if not isinstance(values, (list, tuple)) or len(values) == 0:
-            raise ConfigError(f"--grid {key} = {values!r}: must be a non-empty list of values")
-        out = []
-        for v in values:
-            sc_v = apply_overrides(bare, {key: v}, where="--grid")
-            sec, name = key.split(".")
-            got = getattr(getattr(sc_v, sec), name)
-            out.append(list(got) if isinstance(got, tuple) else got)
-        if len({json.dumps(v) for v in out}) != len(out):
-            raise ConfigError(f"--grid {key} = {values!r}: values repeat")
-        norm[key] = out
-
-    keys = list(norm)
-    cells = [dict(zip(keys, combo)) for combo in itertools.product(*norm.values())]
-    if len(keys) > 1:  # combinations may be invalid even when every value alone is fine
-        for cell in cells:
-            apply_overrides(bare, cell, where="--grid")
-
-    fail_ids, crash_ids = _hook_ids(FAIL_ENV), _hook_ids(CRASH_ENV)
-    tasks = []
-    for c, cell in enumerate(cells):
-        for r in range(n_seeds):
-            rid = run_id(c, r)
-            tasks.append(
-                RunTask(
-                    scenario_path=str(path.resolve()),
-                    overrides={**run_overrides, **cell},
-                    values=dict(cell),
-                    cell=c,
-                    replicate=r,
-                    seed=derive_seed(base.sim.seed, c, r),
-                    run_id=rid,
-                    fail="crash" if rid in crash_ids else "raise" if rid in fail_ids else "",
-                )
-            )
-    return SweepPlan(
-        scenario=base.scenario.name,
-        scenario_path=str(path.resolve()),
-        scenario_seed=base.sim.seed,
-        grid=norm,
-        seeds=n_seeds,
-        overrides=_jsonable(run_overrides),
-        cells=cells,
-        tasks=tasks,
-        config_sha256=_config_hash(bare),
-    )
 
 
 # --------------------------------------------------------------------------- one run
@@ -358,7 +116,7 @@ def run_one(task: RunTask) -> dict[str, Any]:
     run is a result (status ok, stability_code 1). Writes nothing: the parent
     writes the run file.
     """
-    from multilift_mj.sim import run_scenario
+    from multilift_mj.run import run_scenario
 
     t0 = time.perf_counter()
     rec = _base_record(task)
@@ -396,200 +154,6 @@ def read_records(out_dir: str | Path, plan: SweepPlan) -> dict[str, dict[str, An
         if rec.get("run_id") == t.run_id and rec.get("seed") == t.seed and rec.get("status") in ("ok", "failed"):
             out[t.run_id] = rec
     return out
-
-
-def result_rows(plan: SweepPlan, records: dict[str, dict[str, Any]]) -> list[dict[str, Any]]:
-    """results.csv rows (dicts) for the recorded runs, in (cell, replicate) order."""
-    rows = []
-    for t in plan.tasks:  # tasks are in (cell, replicate) order
-        rec = records.get(t.run_id)
-        if rec is None:
-            continue
-        summary = rec.get("summary") or {}
-        row: dict[str, Any] = {k: t.values[k] for k in plan.grid}
-        row["seed"] = t.seed
-        for m in METRICS:
-            row[m] = summary.get(m)
-        row["status"] = rec["status"]
-        row["error"] = rec.get("error", "")
-        rows.append(row)
-    return rows
-
-
-def _csv_cell(v: Any) -> str:
-    if v is None:
-        return ""
-    if isinstance(v, float):
-        return repr(v)  # shortest exact round trip
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    return str(v)
-
-
-def write_results_csv(path: Path, keys: Sequence[str], rows: list[dict[str, Any]]) -> Path:
-    buf = _stdio.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    cols = list(keys) + list(RESULT_COLUMNS)
-    w.writerow(cols)
-    for row in rows:
-        w.writerow([_csv_cell(row.get(c)) for c in cols])
-    io.write_text(path, buf.getvalue())
-    return path
-
-
-# --------------------------------------------------------------------------- tables
-
-
-@dataclass
-class TableStats:
-    """Per-cell statistics of one metric, laid out rows × columns (SPEC §6)."""
-
-    row_key: str | None
-    row_values: list
-    col_keys: list[str]
-    col_values: list[tuple]
-    mean: np.ndarray  # (R, C), nan where no ok run
-    std: np.ndarray  # (R, C), sample std (n − 1), nan where fewer than two runs
-    count: np.ndarray  # (R, C) ok runs per cell
-
-
-def _layout(grid: dict[str, list]) -> tuple[str | None, list[str]]:
-    keys = list(grid)
-    if not keys:
-        return None, []
-    row = ROW_KEY if ROW_KEY in grid else keys[0]
-    return row, [k for k in keys if k != row]
-
-
-def _index(values: list, v: Any) -> int:
-    try:
-        return values.index(v)  # 33 == 33.0: integer-valued rows match float grid values
-    except ValueError:
-        raise ValueError(f"{v!r} is not a grid value ({values})") from None
-
-
-def table_stats(rows: list[dict[str, Any]], grid: dict[str, list], metric: str) -> TableStats:
-    """Mean and std of `metric` per cell over ok runs; unstable runs count as 1000 in error metrics."""
-    row_key, col_keys = _layout(grid)
-    row_values = list(grid[row_key]) if row_key else ["all"]
-    col_values = list(itertools.product(*(grid[k] for k in col_keys))) if col_keys else [()]
-    R, C = len(row_values), len(col_values)
-    samples: list[list[list[float]]] = [[[] for _ in range(C)] for _ in range(R)]
-    for row in rows:
-        if row.get("status") != "ok":
-            continue
-        i = _index(row_values, row[row_key]) if row_key else 0
-        j = col_values.index(tuple(grid[k][_index(grid[k], row[k])] for k in col_keys)) if col_keys else 0
-        v = row.get(metric)
-        if metric != "stability_code" and row.get("stability_code") == 1:
-            v = UNSTABLE_ERROR_VALUE
-        samples[i][j].append(math.nan if v is None else float(v))
-    mean = np.full((R, C), np.nan)
-    std = np.full((R, C), np.nan)
-    count = np.zeros((R, C), dtype=int)
-    for i in range(R):
-        for j in range(C):
-            x = np.array(samples[i][j], dtype=float)
-            x = x[np.isfinite(x)]
-            count[i, j] = x.size
-            if x.size:
-                mean[i, j] = x.mean()
-            if x.size >= 2:
-                std[i, j] = x.std(ddof=1)
-    return TableStats(row_key, row_values, col_keys, col_values, mean, std, count)
-
-
-def _value_label(key: str, v: Any) -> str:
-    s = f"{v:g}" if isinstance(v, float) else str(v)
-    return f"{s}°" if key.endswith("_deg") else s
-
-
-def _col_label(col_keys: list[str], combo: tuple) -> str:
-    if not col_keys:
-        return "all"
-    if len(col_keys) == 1:
-        return _value_label(col_keys[0], combo[0])
-    return ", ".join(f"{k.split('.')[1]}={_value_label(k, v)}" for k, v in zip(col_keys, combo))
-
-
-def _markdown_table(st: TableStats, fmt: str) -> str:
-    head = _KEY_LABELS.get(st.row_key, st.row_key) if st.row_key else "runs"
-    cols = [_col_label(st.col_keys, c) for c in st.col_values]
-    lines = ["| " + " | ".join([head, "stat"] + cols) + " |", "|" + "---|" * (len(cols) + 2)]
-    cell = lambda x: "—" if not np.isfinite(x) else fmt.format(x)  # noqa: E731
-    for i, rv in enumerate(st.row_values):
-        label = _value_label(st.row_key, rv) if st.row_key else "all"
-        lines.append("| " + " | ".join([label, "Mean"] + [cell(x) for x in st.mean[i]]) + " |")
-        lines.append("| " + " | ".join([label, "Std"] + [cell(x) for x in st.std[i]]) + " |")
-    return "\n".join(lines)
-
-
-def build_tables(rows: list[dict[str, Any]], grid: dict[str, list], *, title: str = "Sweep", n_runs: int | None = None) -> str:
-    """tables.md text: stability, average position error, average attitude error.
-
-    Rows: wind speed (or the first swept key), one Mean and one Std line each;
-    columns: the values of the other swept key(s). Failed runs are left out and
-    counted in the note; unstable runs count as 1000 in the error tables (SPEC §5).
-    """
-    n_ok = sum(r.get("status") == "ok" for r in rows)
-    n_failed = sum(r.get("status") == "failed" for r in rows)
-    n_total = len(rows) if n_runs is None else n_runs
-    n_missing = n_total - n_ok - n_failed
-    n_unstable = sum(r.get("status") == "ok" and r.get("stability_code") == 1 for r in rows)
-    note = [f"{n_total} runs: {n_ok} ok, {n_failed} failed"]
-    if n_missing:
-        note.append(f"{n_missing} not run yet (partial sweep)")
-    parts = [
-        f"# {title}",
-        "",
-        "; ".join(note) + ".",
-        "",
-        f"Statistics are over the ok runs of each cell; failed runs ({n_failed}) are excluded. "
-        f"In the error tables an unstable run (stability code 1; {n_unstable} here) counts as "
-        f"{UNSTABLE_ERROR_VALUE:g} (SPEC §5). Std is the sample standard deviation (n − 1); "
-        "— marks a cell with too few runs.",
-    ]
-    for _, metric, heading, _, fmt in _TABLES:
-        parts += ["", f"## {heading}", "", _markdown_table(table_stats(rows, grid, metric), fmt)]
-    return "\n".join(parts) + "\n"
-
-
-def write_heatmaps(out_dir: Path, rows: list[dict[str, Any]], grid: dict[str, list]) -> list[Path]:
-    """One PNG per table (cell means; rows × columns as in tables.md). Headless (Agg)."""
-    from matplotlib.colors import LogNorm
-    from matplotlib.figure import Figure
-
-    paths = []
-    for stem, metric, _, label, fmt in _TABLES:
-        st = table_stats(rows, grid, metric)
-        R, C = st.mean.shape
-        fig = Figure(figsize=(max(4.0, 1.0 + 0.9 * C), max(3.0, 1.2 + 0.45 * R)), layout="constrained")
-        ax = fig.add_subplot()
-        data = np.ma.masked_invalid(st.mean)
-        finite = st.mean[np.isfinite(st.mean)]
-        norm = None
-        if metric != "stability_code" and finite.size and finite.min() > 0 and finite.max() / finite.min() > 100:
-            norm = LogNorm(vmin=finite.min(), vmax=finite.max())  # 1000s of unstable runs beside cm errors
-        kw = {"vmin": 0.0, "vmax": 1.0} if metric == "stability_code" else {}
-        im = ax.imshow(data, aspect="auto", origin="lower", cmap="viridis", norm=norm, **({} if norm else kw))
-        fig.colorbar(im, ax=ax, label=label)
-        for i in range(R):
-            for j in range(C):
-                if np.isfinite(st.mean[i, j]):
-                    r, g, b, _ = im.cmap(im.norm(st.mean[i, j]))
-                    ink = "k" if 0.299 * r + 0.587 * g + 0.114 * b > 0.5 else "w"  # readable on the cell
-                    ax.text(j, i, fmt.format(st.mean[i, j]), ha="center", va="center", fontsize=7, color=ink)
-        ax.set_xticks(range(C), [_col_label(st.col_keys, c) for c in st.col_values], rotation=45 if C > 8 else 0, fontsize=8)
-        ax.set_yticks(range(R), [_value_label(st.row_key, v) if st.row_key else "all" for v in st.row_values], fontsize=8)
-        ax.set_ylabel(_KEY_LABELS.get(st.row_key, st.row_key) if st.row_key else "")
-        ax.set_xlabel(", ".join(_KEY_LABELS.get(k, k) for k in st.col_keys))
-        ax.set_title(f"Mean {label} over replicates" + (" (unstable = 1000)" if metric != "stability_code" else ""), fontsize=9)
-        path = out_dir / f"heatmap_{stem}.png"
-        with io.atomic_path(path) as tmp:
-            fig.savefig(tmp, format="png", dpi=110)
-        paths.append(path)
-    return paths
-
 
 # --------------------------------------------------------------------------- executors
 
@@ -759,7 +323,7 @@ def _execute(backend: Any, todo: list[RunTask], out_dir: Path, stop: _StopReques
 
     def record(rec: dict[str, Any]) -> None:
         nonlocal n_done, n_failed
-        io.write_json(_run_path(out_dir, rec["run_id"]), rec)
+        storage.write_json(_run_path(out_dir, rec["run_id"]), rec)
         n_done += 1
         n_failed += rec["status"] != "ok"
         if bar is not None:
@@ -976,7 +540,7 @@ def run_sweep(
         (out / "runs").mkdir(parents=True, exist_ok=True)
         started = time.strftime("%Y-%m-%dT%H:%M:%S%z")
         desc = backend.description if backend else "none (all runs already done)"
-        io.write_json(manifest_path, _manifest(plan, status="running", started_at=started, executor=desc))
+        storage.write_json(manifest_path, _manifest(plan, status="running", started_at=started, executor=desc))
         log = (lambda msg: print(msg, file=sys.stderr, flush=True)) if progress else (lambda msg: None)
         log(f"sweep {plan.scenario}: {plan.n_runs} runs ({len(plan.cells)} cells × {plan.seeds} seed{'s' if plan.seeds != 1 else ''}), "
             f"{len(done_ok)} already done, on {desc} → {out}")
@@ -993,13 +557,13 @@ def run_sweep(
     rows = result_rows(plan, records)
     csv_path = write_results_csv(out / "results.csv", list(plan.grid), rows)
     tables_path = out / "tables.md"
-    io.write_text(tables_path, build_tables(rows, plan.grid, title=f"Sweep {plan.scenario}", n_runs=plan.n_runs))
+    storage.write_text(tables_path, build_tables(rows, plan.grid, title=f"Sweep {plan.scenario}", n_runs=plan.n_runs))
     write_heatmaps(out, rows, plan.grid)
     n_ok = sum(r["status"] == "ok" for r in records.values())
     n_failed = sum(r["status"] == "failed" for r in records.values())
     wall = time.perf_counter() - t0
     interrupted = stop.signal is not None
-    io.write_json(
+    storage.write_json(
         manifest_path,
         _manifest(
             plan,

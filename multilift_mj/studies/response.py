@@ -27,7 +27,7 @@ import numpy as np
 from multilift_mj import frames
 from multilift_mj.config import Scenario, load_scenario
 from multilift_mj.geometry import cross_rows
-from multilift_mj.sim import Simulation
+from multilift_mj.run import Simulation, StepProbe
 
 AXES = {"roll": 0, "pitch": 1, "yaw": 2}
 #: Default probe frequencies, rad/s: below, at and above the payload's yaw (≈2.4) and
@@ -74,15 +74,11 @@ def moment_response(
             raise ValueError(f"omega = {w!r}: must be > 0")
         period = 2 * np.pi / w
         settle, measure = settle_periods * period, measure_periods * period
-        sim = Simulation(sc.replace(**{"sim.duration_s": float(settle + measure)}))
-        update = sim.payload_ctrl.update
-
-        def probed(des, st, R_frame=None, _update=update, _w=w, _sim=sim):
-            cmd = _update(des, st, R_frame)
-            cmd.wrench_body[3 + k] += amplitude_Nm * np.sin(_w * _sim.data.time)
+        def probe_moment(sim, obs, des, cmd, _w=w):
+            cmd.wrench_body[3 + k] += amplitude_Nm * np.sin(_w * sim.data.time)
             return cmd
 
-        sim.payload_ctrl.update = probed
+        sim = Simulation(sc.replace(**{"sim.duration_s": float(settle + measure)}), probe=StepProbe(top=probe_moment))
         ts = sim.run().timeseries
         t = ts["t"]
         R = frames.euler_to_dcm(ts["payload_euler"])
@@ -105,13 +101,13 @@ def moment_response_study(out_dir: Path, scenario: str = "transport_4heli") -> d
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from multilift_mj.io import atomic_path, write_text
+    from multilift_mj.storage import save_figure, write_text
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     res = {ax: moment_response(scenario, ax) for ax in AXES}
     buf = io.StringIO()
-    wr = csv.writer(buf)
+    wr = csv.writer(buf)  # default dialect: "\r\n" line ends (storage.write_csv writes "\n")
     wr.writerow(["axis", "omega_rad_s", "gain", "phase_deg"])
     for ax, pts in res.items():
         for p in pts:
@@ -129,7 +125,5 @@ def moment_response_study(out_dir: Path, scenario: str = "transport_4heli") -> d
     a1.legend()
     for a in (a1, a2):
         a.grid(True, which="both", alpha=0.3)
-    with atomic_path(out_dir / "moment_response.png") as tmp:
-        fig.savefig(tmp, format="png", dpi=110)
-    plt.close(fig)
+    save_figure(fig, out_dir / "moment_response.png", dpi=110)
     return {ax: [p.__dict__ for p in pts] for ax, pts in res.items()}

@@ -1,7 +1,7 @@
 """Validation of the MuJoCo model against the hand-written reference dynamics (SPEC §8).
 
-`run_validation(out_dir)` runs three checks and writes ``out_dir/report.json`` plus
-PNG plots of the differences:
+The three checks; `validation.report.run_validation(out_dir)` runs them and writes
+``out_dir/report.json`` plus PNG plots of the differences:
 
 1. **Derivatives.** At many random physical states (stretched and slack cables,
    extending and retracting, random velocities, attitudes, filter states, commands,
@@ -30,16 +30,8 @@ PNG plots of the differences:
    oscillate): relative drift of kinetic + elastic energy over the run, MuJoCo RK4 and
    reference RK4.
 
-How the MuJoCo side is run (``_prepare_rk4``): integrator RK4; the force hook
-(gated damping, aero, drag) is installed as ``mjcb_passive`` so that it is evaluated
-at every RK stage (MuJoCo reads ``xfrc_applied`` after the passive callback within the
-same evaluation — checked in tests/test_validate.py); and the thrust actuators'
-dyntype ``filterexact`` is switched to ``filter`` (the same ODE τṪ + T = T_cmd).
-Reason: MuJoCo 4.0.1's RK4 applies the exact-filter update
-``act += act_dot·τ(1 − e^(−h/τ))`` to the RK-averaged act_dot, i.e. the exponential
-factor on top of the RK weights, which makes the thrust filter first order
-(effective τ ≈ τ + h/2); with ``filter`` RK4 integrates it at fourth order. The
-project's own loop uses Euler, where ``filterexact`` is exact.
+How the MuJoCo side is run (RK4, the force hook as passive callback, the thrust
+filter type): see `multilift_mj.validation.state`.
 
 Non-smooth terms and the observed order. RK4 is fourth order only for a smooth
 right-hand side. These terms have kinks (continuous, slope jumps), and each crossing
@@ -71,23 +63,22 @@ be measured.
 
 from __future__ import annotations
 
-import contextlib
 import math
 import time
 from dataclasses import dataclass
-from pathlib import Path
-from typing import Any, Callable, Iterator
+from typing import Any, Callable
 
 import mujoco
 import numpy as np
 
 from multilift_mj import frames
-from multilift_mj import reference as ref
 from multilift_mj.config import Scenario, load_scenario
 from multilift_mj.control.payload import PayloadState
 from multilift_mj.model import ModelIndex
 from multilift_mj.physics.hooks import ForceHook
-from multilift_mj.sim import Observation, Simulation
+from multilift_mj.run import Observation, Simulation
+from multilift_mj.validation import reference as ref
+from multilift_mj.validation.state import _prepare_rk4, mujoco_derivative, mujoco_state, passive_hook, set_mujoco_state
 
 #: Physics steps of the MuJoCo runs (halving), s; all divide the 0.02 s control step and
 #: reach down to the project's 5 ms (finer steps meet the round-off floor).
@@ -117,119 +108,7 @@ MAX_FINEST_POS_ERR_M = 1e-3
 MAX_ENERGY_DRIFT = 1e-4
 
 
-# --- MuJoCo plumbing ------------------------------------------------------------------
-
-
-@contextlib.contextmanager
-def passive_hook(hook: Callable[[mujoco.MjModel, mujoco.MjData], None] | None) -> Iterator[None]:
-    """Install `hook` as MuJoCo's (global) passive callback; restore the previous one after."""
-    previous = mujoco.get_mjcb_passive()
-    mujoco.set_mjcb_passive(hook)
-    try:
-        yield
-    finally:
-        mujoco.set_mjcb_passive(previous)
-
-
-def _prepare_rk4(m: mujoco.MjModel, idx: ModelIndex, dt: float) -> None:
-    """RK4 at step dt; thrust filter as plain 'filter' (see module docstring)."""
-    m.opt.integrator = mujoco.mjtIntegrator.mjINT_RK4
-    m.opt.timestep = dt
-    m.actuator_dyntype[idx.thrust_act] = mujoco.mjtDyn.mjDYN_FILTER
-
-
-_ATT_FROM_HINGES = [2, 1, 0]  # hinge order (ψ, θ, φ) → (φ, θ, ψ)
-
-
-def _hinge_cols(idx: ModelIndex) -> np.ndarray:
-    return idx.rotor_qpos[:, None] + np.arange(3)[None, :]
-
-
-def set_mujoco_state(m: mujoco.MjModel, d: mujoco.MjData, idx: ModelIndex, x: np.ndarray, commands: np.ndarray) -> None:
-    """Write a reference state (NED/FRD, `reference.StateLayout`) and commands (N, 4)
-    (φ, θ, ψ, T) into MuJoCo's qpos, qvel, act, ctrl."""
-    lay = ref.StateLayout(idx.n)
-    s = lay.unpack(x)
-    pq, pv = idx.payload_qpos, idx.payload_qvel
-    d.qpos[pq : pq + 3] = frames.ned_to_mj(s["pos"])
-    d.qpos[pq + 3 : pq + 7] = frames.euler_ned_to_mj_quat(s["euler"])
-    d.qvel[pv : pv + 3] = frames.ned_to_mj(s["vel"])
-    d.qvel[pv + 3 : pv + 6] = frames.frd_to_flu(s["omega"])
-    hq = idx.heli_qpos[:, None] + np.arange(3)
-    hv = idx.heli_qvel[:, None] + np.arange(3)
-    d.qpos[hq] = frames.ned_to_mj(s["heli_pos"])
-    d.qvel[hv] = frames.ned_to_mj(s["heli_vel"])
-    rq = idx.rotor_qpos[:, None] + np.arange(3)
-    rv = idx.rotor_qvel[:, None] + np.arange(3)
-    d.qpos[rq] = s["heli_att"][:, _ATT_FROM_HINGES]
-    d.qvel[rv] = s["heli_att_rate"][:, _ATT_FROM_HINGES]
-    d.act[idx.thrust_actadr] = s["thrust"]
-    cmd = np.asarray(commands, dtype=float).reshape(idx.n, 4)
-    d.ctrl[idx.servo_act] = cmd[:, [2, 1, 0]]
-    d.ctrl[idx.thrust_act] = cmd[:, 3]
-
-
-def mujoco_state(d: mujoco.MjData, idx: ModelIndex) -> np.ndarray:
-    """MuJoCo's state as a reference state vector (Euler angles from the quaternion)."""
-    lay = ref.StateLayout(idx.n)
-    pq, pv = idx.payload_qpos, idx.payload_qvel
-    hq = idx.heli_qpos[:, None] + np.arange(3)
-    hv = idx.heli_qvel[:, None] + np.arange(3)
-    rq = idx.rotor_qpos[:, None] + np.arange(3)
-    rv = idx.rotor_qvel[:, None] + np.arange(3)
-    return lay.pack(
-        frames.mj_to_ned(d.qpos[pq : pq + 3]),
-        frames.mj_to_ned(d.qvel[pv : pv + 3]),
-        frames.dcm_to_euler(frames.mj_quat_to_dcm_ned(d.qpos[pq + 3 : pq + 7])),
-        frames.flu_to_frd(d.qvel[pv + 3 : pv + 6]),
-        frames.mj_to_ned(d.qpos[hq]),
-        frames.mj_to_ned(d.qvel[hv]),
-        d.qpos[rq][:, _ATT_FROM_HINGES],
-        d.qvel[rv][:, _ATT_FROM_HINGES],
-        d.act[idx.thrust_actadr],
-    )
-
-
-def _euler_rates_from_dcm(R: np.ndarray, Rd: np.ndarray) -> np.ndarray:
-    """(φ̇, θ̇, ψ̇) by differentiating φ = atan2(R32, R33), θ = −asin(R31), ψ = atan2(R21, R11).
-
-    An independent route to the Euler rates (from MuJoCo's own Ṙ = R [ω]×), not the
-    kinematic matrix the reference uses.
-    """
-    phi_dot = (R[2, 2] * Rd[2, 1] - R[2, 1] * Rd[2, 2]) / (R[2, 1] ** 2 + R[2, 2] ** 2)
-    theta_dot = -Rd[2, 0] / math.sqrt(max(1.0 - R[2, 0] ** 2, 1e-300))
-    psi_dot = (R[0, 0] * Rd[1, 0] - R[1, 0] * Rd[0, 0]) / (R[0, 0] ** 2 + R[1, 0] ** 2)
-    return np.array([phi_dot, theta_dot, psi_dot])
-
-
-def mujoco_derivative(d: mujoco.MjData, idx: ModelIndex) -> np.ndarray:
-    """MuJoCo's time derivative of the reference state, after mj_forward.
-
-    Free joint: qvel = [v world, ω body FLU], qacc = their time derivatives (the
-    payload CoM is the body origin). The Euler rates come from Ṙ_mj = R_mj [ω]× mapped
-    to NED (Ṙ_ned = D Ṙ_mj D). Hinge angles are the filter states directly, so the
-    hinge qvel/qacc are the filter rates/accelerations; act_dot is Ṫ_c.
-    """
-    n = idx.n
-    pq, pv = idx.payload_qpos, idx.payload_qvel
-    R_mj = frames.quat_to_dcm(d.qpos[pq + 3 : pq + 7])
-    wx, wy, wz = d.qvel[pv + 3 : pv + 6]
-    W = np.array([[0.0, -wz, wy], [wz, 0.0, -wx], [-wy, wx, 0.0]])
-    Rd_ned = frames.rot_mj_to_ned(R_mj @ W)
-    R_ned = frames.rot_mj_to_ned(R_mj)
-    hv = idx.heli_qvel[:, None] + np.arange(3)
-    rv = idx.rotor_qvel[:, None] + np.arange(3)
-    xd = np.empty(ref.StateLayout(n).size)
-    xd[0:3] = frames.mj_to_ned(d.qvel[pv : pv + 3])
-    xd[3:6] = frames.mj_to_ned(d.qacc[pv : pv + 3])
-    xd[6:9] = _euler_rates_from_dcm(R_ned, Rd_ned)
-    xd[9:12] = frames.flu_to_frd(d.qacc[pv + 3 : pv + 6])
-    xd[12 : 12 + 3 * n] = frames.mj_to_ned(d.qvel[hv]).reshape(-1)
-    xd[12 + 3 * n : 12 + 6 * n] = frames.mj_to_ned(d.qacc[hv]).reshape(-1)
-    xd[12 + 6 * n : 12 + 9 * n] = d.qvel[rv][:, _ATT_FROM_HINGES].reshape(-1)
-    xd[12 + 9 * n : 12 + 12 * n] = d.qacc[rv][:, _ATT_FROM_HINGES].reshape(-1)
-    xd[12 + 12 * n :] = d.act_dot[idx.thrust_actadr]
-    return xd
+# --- state groups ---------------------------------------------------------------------
 
 
 def _groups(n: int) -> list[tuple[str, np.ndarray]]:
@@ -678,133 +557,3 @@ def check_energy(duration_s: float, dt: float = 0.005) -> dict[str, Any]:
         "_elastic_swing": float((max(elastic) - min(elastic)) / e_ref_a[0]),
         "_dt": dt,
     }
-
-
-# --- plots ----------------------------------------------------------------------------
-
-
-def _plot_trajectory(res: dict[str, Any], path: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from multilift_mj.io import atomic_path
-
-    t = res["_t"]
-    fig, axes = plt.subplots(3, 1, figsize=(9, 9), sharex=True, constrained_layout=True)
-    labels = ("payload position error (m)", "payload attitude error (deg)", "tension error / peak tension")
-    floor = 1e-16
-    for dt, series in zip(res["dt"], res["_series"]):
-        for ax, e in zip(axes, series):
-            ax.semilogy(t, np.maximum(e, floor), lw=0.9, label=f"MuJoCo RK4 dt = {dt:g} s")
-    for ax, lab in zip(axes, labels):
-        ax.set_ylabel(lab)
-        ax.grid(True, which="both", alpha=0.3)
-    axes[0].legend(loc="lower right")
-    axes[-1].set_xlabel("t (s)")
-    fig.suptitle(f"{res['case']}: MuJoCo − reference (reference RK4, h = {res['_h_ref']:g} s)")
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, format="png", dpi=110)
-    plt.close(fig)
-
-
-def _plot_energy(res: dict[str, Any], path: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from multilift_mj.io import atomic_path
-
-    fig, ax = plt.subplots(figsize=(9, 4.5), constrained_layout=True)
-    ax.plot(res["_t"], (res["_mj"] - res["_mj"][0]) / abs(res["_mj"][0]), label="MuJoCo RK4")
-    ax.plot(res["_t"], (res["_ref"] - res["_ref"][0]) / abs(res["_ref"][0]), "--", label="reference RK4")
-    ax.set(xlabel="t (s)", ylabel="(E − E0) / E0", title=f"Energy drift, c = 0, no air, no thrust, gravity off (dt = {res['_dt']:g} s, E0 = {res['_E0']:.4g} J)")
-    ax.grid(True, alpha=0.3)
-    ax.legend()
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, format="png", dpi=110)
-    plt.close(fig)
-
-
-def _plot_derivatives(res: dict[str, Any], path: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from multilift_mj.io import atomic_path
-
-    e = np.maximum(res["per_state"], 1e-17)
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.5), constrained_layout=True)
-    a1.semilogy(e, ".", ms=3)
-    a1.axhline(MAX_DERIVATIVE_REL_ERR, color="r", ls="--", label="requirement 1e-6")
-    a1.set(xlabel="random state", ylabel="max relative error over groups", title=f"Derivatives at {res['n_states']} random states")
-    a1.legend()
-    names = list(res["group_max"])
-    a2.barh(names, [max(res["group_max"][k], 1e-17) for k in names])
-    a2.set_xscale("log")
-    a2.set(xlabel="max relative error", title="per quantity group")
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, format="png", dpi=110)
-    plt.close(fig)
-
-
-# --- entry point ----------------------------------------------------------------------
-
-
-def _table(report: dict[str, Any], extras: dict[str, Any]) -> str:
-    d = report["derivatives"]
-    lines = [
-        f"derivatives: {d['n_states']} random states, max relative error {d['max_rel_err']:.2e} (≤ {MAX_DERIVATIVE_REL_ERR:g} required;"
-        f" force hook paths: {', '.join(extras['_hook_paths'])})",
-        "trajectories (MuJoCo RK4 vs reference RK4):",
-        f"  {'case':<24} {'dt (s)':>8} {'pos err (m)':>12} {'att err (deg)':>14} {'tension rel':>12}",
-    ]
-    for tr in report["trajectories"]:
-        for i, dt in enumerate(tr["dt"]):
-            lines.append(f"  {tr['case'] if i == 0 else '':<24} {dt:>8g} {tr['max_pos_err_m'][i]:>12.3e} {tr['max_att_err_deg'][i]:>14.3e} {tr['max_tension_rel_err'][i]:>12.3e}")
-        o = extras[tr["case"]]
-        lines.append(
-            f"  {'':<24} observed order (pos) {tr['observed_order']:.2f}; pairs pos {', '.join(f'{v:.2f}' for v in o['pos'])}"
-            f" | att {', '.join(f'{v:.2f}' for v in o['att'])} | tension {', '.join(f'{v:.2f}' for v in o['tension'])}"
-        )
-    e = report["energy"]
-    lines.append(f"energy drift (c = 0, no air, no thrust, g = 0): MuJoCo {e['max_rel_drift_mujoco']:.2e}, reference {e['max_rel_drift_reference']:.2e} (≤ {MAX_ENERGY_DRIFT:g} required)")
-    return "\n".join(lines)
-
-
-def run_validation(out_dir: Path, *, quick: bool = False) -> dict:
-    """Run the three checks, write out_dir/report.json and plots, print a table.
-
-    Args:
-        out_dir: output folder (created).
-        quick: reduced version (fewer states, shorter runs) for the tests.
-
-    Returns:
-        The report dict (exactly the structure of report.json).
-    """
-    from multilift_mj.io import write_json
-
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    t_start = time.perf_counter()
-    der = check_derivatives(100 if quick else 1000, seed=0)
-    trajs = [compare_trajectory(case, quick) for case in trajectory_cases(quick)]
-    energy = check_energy(5.0 if quick else 20.0)
-    report = {
-        "derivatives": {"n_states": der["n_states"], "max_rel_err": der["max_rel_err"]},
-        "trajectories": [{k: v for k, v in tr.items() if not k.startswith("_")} for tr in trajs],
-        "energy": {"max_rel_drift_mujoco": energy["max_rel_drift_mujoco"], "max_rel_drift_reference": energy["max_rel_drift_reference"]},
-    }
-    write_json(out_dir / "report.json", report)
-    _plot_derivatives(der, out_dir / "derivatives.png")
-    for tr in trajs:
-        _plot_trajectory(tr, out_dir / f"trajectory_{tr['case']}.png")
-    _plot_energy(energy, out_dir / "energy.png")
-    extras = {tr["case"]: tr["_orders"] for tr in trajs}
-    extras["_hook_paths"] = der["hook_paths"]
-    print(_table(report, extras))
-    print(f"(validation {'quick' if quick else 'full'}: {time.perf_counter() - t_start:.1f} s; report in {out_dir / 'report.json'})")
-    return report

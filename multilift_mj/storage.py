@@ -1,4 +1,4 @@
-"""Run folders and atomic file writes (SPEC §5, §11).
+"""Run folders and atomic file writes (text, JSON, NPZ, CSV, figures) (SPEC §5, §11).
 
 Every file is written to a temporary name in its destination folder and moved into
 place with os.replace, so an interrupted run never leaves a half-written file.
@@ -6,12 +6,14 @@ place with os.replace, so an interrupted run never leaves a half-written file.
 
 from __future__ import annotations
 
+import csv
+import io as _stdio
 import json
 import os
 import tempfile
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any, Iterable, Iterator, Sequence
 
 import numpy as np
 
@@ -38,8 +40,10 @@ def atomic_path(path: str | Path, suffix: str = ".tmp") -> Iterator[Path]:
 
 
 def write_text(path: str | Path, text: str) -> None:
+    """`text` as UTF-8 with "\n" line ends (whatever the platform or locale), atomically."""
     with atomic_path(path) as tmp:
-        tmp.write_text(text)
+        with open(tmp, "w", encoding="utf-8", newline="\n") as fh:
+            fh.write(text)
 
 
 def _json_default(o: Any) -> Any:
@@ -66,6 +70,30 @@ def _finite(o: Any) -> Any:
 def write_bytes(path: str | Path, data: bytes) -> None:
     with atomic_path(path) as tmp:
         tmp.write_bytes(data)
+
+
+def save_figure(fig: Any, path: str | Path, dpi: int = 110, close: bool = True) -> Path:
+    """A matplotlib figure as PNG at `path`, atomically; the figure is closed afterwards
+    (also when saving fails) unless `close` is False."""
+    try:
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, format="png", dpi=dpi)
+    finally:
+        if close:
+            import matplotlib.pyplot as plt
+
+            plt.close(fig)
+    return Path(path)
+
+
+def write_csv(path: str | Path, header: Sequence[str], rows: Iterable[Sequence[Any]]) -> Path:
+    """A CSV file (header row, then `rows`, "\n" line ends), atomically."""
+    buf = _stdio.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(list(header))
+    w.writerows(rows)
+    write_text(path, buf.getvalue())
+    return Path(path)
 
 
 def write_json(path: str | Path, obj: Any) -> None:

@@ -1,6 +1,6 @@
 """Hand-written reference dynamics of the multi-lift system, in plain numpy (SPEC §8).
 
-This is the *independent* second implementation that `multilift_mj.validate`
+This is the *independent* second implementation that `multilift_mj.validation`
 compares with MuJoCo. It shares with the MuJoCo path only
 
 * parameters (the `Scenario` and `constants`),

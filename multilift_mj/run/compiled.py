@@ -1,0 +1,355 @@
+"""The run loop as one compiled kernel: `Simulation.run` without the interpreter.
+
+`run.simulation.Simulation` is the readable definition of a control step (observe → wind → hook →
+check → payload PID → allocation → formation → helicopter inversion → lead → noise →
+d.ctrl → record → physics sub-steps). This module performs the same steps, calling the
+same compiled kernels of each concept (frames, wind, hooks, trajectory, payload,
+allocation, formation, helicopter, filters) and of the step glue (`run.step`) on the
+same state arrays — each component's `kernel_state()` NamedTuple, gathered into one
+`LoopParts` — and MuJoCo's
+``mj_step1``/``mj_step2`` through its C API, so a whole stretch of control steps costs
+one call from Python. Results equal the Python loop's to round-off (tested).
+
+Python keeps what it does better, handed over at step boundaries (or mid-step with the
+step's observation in `scratch`):
+
+* step 0 (it starts every filter, the allocator's linearisation and the QP state);
+* an allocation the unconstrained shortcut cannot answer (a constraint is active, or a
+  fallback): ProxSuite through `CableForceAllocator.allocate`, then the rest of that
+  step in Python;
+* drawing the next block of normals (wind, command noise);
+* every `CHUNK_STEPS` steps: progress callbacks and Ctrl-C (a signal handler runs only
+  between kernel calls, so an interrupt never lands inside compiled code);
+* the last step, an interrupted one and a failed stability check (final sample).
+
+The MjModel/MjData pointers come from the bindings (`_address`); the C functions are
+resolved by name in the libmujoco the bindings loaded (`physics.native`); the time is
+read with `mj_getState(…, mjSTATE_TIME)`. Nothing here
+allocates MuJoCo memory or changes the model.
+"""
+
+
+from __future__ import annotations
+
+import math
+import sys
+from typing import TYPE_CHECKING, NamedTuple
+
+import numpy as np
+
+from multilift_mj import frames
+from multilift_mj.control import allocation as al
+from multilift_mj.control.filters import update_state
+from multilift_mj.control.formation import cable_geometry
+from multilift_mj.control.helicopter import invert_commands, lead_terms
+from multilift_mj.control.payload import PayloadCommand, pid_update
+from multilift_mj.control.trajectory import DesiredState, sample_into
+from multilift_mj.jit import njit
+from multilift_mj.physics import native
+from multilift_mj.physics.native import MJSTATE_TIME, hook_kernel, mj_getState, mj_step1, mj_step2
+from multilift_mj.physics.wind import wind_needs_noise, wind_step
+from multilift_mj.run import step as st
+from multilift_mj.run.recorder import record_sample, track_extremes
+
+if TYPE_CHECKING:
+    from multilift_mj.run.recorder import Recorder
+    from multilift_mj.run.simulation import Simulation
+
+#: Control steps between returns to Python (progress, Ctrl-C): 5 s of simulated time.
+CHUNK_STEPS = 250
+
+# Return codes of `_run_steps`.
+CODE_CHUNK, CODE_REFILL, CODE_HANDOFF, CODE_NEED_ALLOC, CODE_FAILED = range(5)
+# istate layout
+I_STEP, I_NSTEPS, I_REC_K, I_STATUS, I_LAST_CHUNK = range(5)
+
+
+def compiled_loop_supported() -> bool:
+    """numba and MuJoCo's C API (mj_step1, mj_step2, mj_getState) are available."""
+    return native.AVAILABLE and mj_step1 is not None and mj_getState is not None
+
+
+class MjState(NamedTuple):
+    """The MjModel/MjData addresses, the MjData arrays the loop reads and writes, and
+    the resolved indices (`ModelIndex`)."""
+
+    m_ptr: np.uint64
+    d_ptr: np.uint64
+    time_buf: np.ndarray  # (1,) mj_getState(mjSTATE_TIME) lands here
+    time_ptr: np.uint64
+    qpos: np.ndarray
+    qvel: np.ndarray
+    ctrl: np.ndarray
+    warning: np.ndarray
+    payload_qpos: int
+    payload_qvel: int
+    heli_q: np.ndarray
+    heli_v: np.ndarray
+    servo_act: np.ndarray
+    thrust_act: np.ndarray
+    n_sub: int
+    dt: float
+
+
+class StepState(NamedTuple):
+    """The step glue's own state and switches (the arrays are the Simulation's)."""
+
+    desired_frame: bool
+    measured_feedforward: bool
+    noise_on: bool
+    noise_std: np.ndarray
+    max_pos_err_m: float
+    max_att_err_deg: float
+    attachments: np.ndarray
+    cable_length_m: float
+    stiffness: float
+    heading: np.ndarray
+    heli_wind: np.ndarray  # (N, 3) NED, this step's wind at the helicopters
+    cmd_force: np.ndarray
+    has_cmd_force: np.ndarray
+
+
+class LoopParts(NamedTuple):
+    """Every component's kernel state: what `_run_steps` runs on."""
+
+    mj: MjState
+    step: StepState
+    hook: native.HookState
+    wind: object  # physics.wind.WindState
+    trajectory_kind: int
+    trajectory_params: np.ndarray
+    pid: object  # control.payload.PidState
+    alloc_on: bool  # the compiled allocation may answer (same cable angle as the allocator's)
+    alloc: object  # control.allocation.AllocatorKernelState
+    rcg: object  # control.filters.DerivativeState of the formation-rate feed-forward
+    heli: object  # control.helicopter.HelicopterState
+    noise: st.NoiseState
+    rec: object  # run.recorder.RecorderState
+
+
+class Scratch(NamedTuple):
+    """A step's observation and top-layer command, for Python to finish the step."""
+
+    pos: np.ndarray
+    vel: np.ndarray
+    R: np.ndarray
+    euler: np.ndarray
+    omega: np.ndarray
+    heli_pos: np.ndarray
+    heli_vel: np.ndarray
+    wind: np.ndarray
+    des: np.ndarray  # (6, 3) DesiredState rows
+    force: np.ndarray
+    moment: np.ndarray
+    wrench: np.ndarray
+    acc: np.ndarray
+    wdot: np.ndarray
+
+    @staticmethod
+    def empty(n: int) -> "Scratch":
+        z3 = lambda: np.zeros(3)  # noqa: E731
+        return Scratch(z3(), z3(), np.zeros((3, 3)), z3(), z3(), np.zeros((n, 3)), np.zeros((n, 3)), z3(), np.zeros((6, 3)),
+                       z3(), z3(), np.zeros(6), z3(), z3())  # fmt: skip
+
+
+@njit
+def _mj_time(mj):
+    mj_getState(mj.m_ptr, mj.d_ptr, mj.time_ptr, MJSTATE_TIME)
+    return mj.time_buf[0]
+
+
+@njit
+def _keep_observation(scr, pos, vel, R, euler, omega, hpos, hvel, wind, des):
+    scr.pos[:] = pos
+    scr.vel[:] = vel
+    scr.R[:, :] = R
+    scr.euler[:] = euler
+    scr.omega[:] = omega
+    scr.heli_pos[:, :] = hpos
+    scr.heli_vel[:, :] = hvel
+    scr.wind[:] = wind
+    scr.des[:, :] = des
+
+
+@njit
+def _keep_command(scr, force, moment, wrench, acc, wdot):
+    scr.force[:] = force
+    scr.moment[:] = moment
+    scr.wrench[:] = wrench
+    scr.acc[:] = acc
+    scr.wdot[:] = wdot
+
+
+@njit
+def _run_steps(p, scr, istate):  # pragma: no cover - compiled
+    """Control steps from istate[I_STEP] on, until a return code (module docstring)."""
+    mj, s, hk, rs = p.mj, p.step, p.hook, p.rec
+    n = mj.heli_q.shape[0]
+    des = np.empty((6, 3))
+    forces = np.empty((n, 3))
+    dir_ned = np.empty((n, 3))
+    while True:
+        step = istate[I_STEP]
+        # ---- step boundary: reasons to hand back to Python ----
+        if step >= istate[I_NSTEPS]:
+            return CODE_HANDOFF
+        if step - istate[I_LAST_CHUNK] >= CHUNK_STEPS:
+            return CODE_CHUNK
+        if wind_needs_noise(p.wind) or (s.noise_on and st.noise_needs_refill(p.noise, 4 * n)):
+            return CODE_REFILL
+        # ---- Simulation.begin_control_step: kinematics, wind, force hook, observation ----
+        mj_step1(mj.m_ptr, mj.d_ptr)
+        t = _mj_time(mj)  # MuJoCo may have reset the data, time included
+        pos, vel, R, euler, omega, hpos, hvel = frames.observe_mj(mj.qpos, mj.qvel, mj.payload_qpos, mj.payload_qvel, mj.heli_q, mj.heli_v)
+        wind = wind_step(p.wind, mj.dt, pos, vel, s.heli_wind)
+        st.set_hook_wind(wind, s.heli_wind, hk.wind_p, hk.wind_h)
+        hook_kernel(hk)
+        tension = hk.out_tension.copy()
+        frames.ned_to_mj_into(hk.out_dir, dir_ned)
+        sample_into(p.trajectory_kind, p.trajectory_params, t, des)
+        # ---- Simulation.check ----
+        status = st.check_state(mj.qpos, mj.qvel, mj.warning, des[0], des[3], pos, euler, s.max_pos_err_m, s.max_att_err_deg)
+        if status:
+            _keep_observation(scr, pos, vel, R, euler, omega, hpos, hvel, wind, des)
+            istate[I_STATUS] = status
+            return CODE_FAILED
+        # ---- Simulation.control_top ----
+        R_frame = st.allocation_frame(s.desired_frame, des[3], R)
+        force, moment, wrench, acc_cmd, wdot_cmd = pid_update(p.pid, des[0], des[1], des[2], des[3], des[4], des[5], pos, vel,
+                                                              euler, omega, R_frame, p.pid.rate_alpha)  # fmt: skip
+        # ---- Simulation.allocate (Python answers what the compiled allocation cannot) ----
+        if not (p.alloc_on and al.compiled_allocate(wrench, p.alloc, forces)):
+            _keep_observation(scr, pos, vel, R, euler, omega, hpos, hvel, wind, des)
+            _keep_command(scr, force, moment, wrench, acc_cmd, wdot_cmd)
+            return CODE_NEED_ALLOC
+        # ---- Simulation.control_bottom ----
+        p.pid.hold[0] = False
+        r_cg = cable_geometry(forces, s.attachments, s.cable_length_m, s.stiffness)[0]
+        update_state(r_cg, p.rcg)
+        rate, racc = st.limited_rates(p.rcg.rate, p.rcg.acc)
+        ref_p, ref_v, ref_a = st.formation_references(s.desired_frame, r_cg, des[0], des[1], des[2], des[3], des[4], des[5],
+                                                      R_frame, pos, vel, omega, acc_cmd, wdot_cmd, rate, racc)  # fmt: skip
+        st.hold_heading(des[1], s.heading)
+        v_air = hvel - s.heli_wind
+        f_ff = st.cable_feedforward(s.measured_feedforward, s.has_cmd_force, tension, dir_ned, s.cmd_force)
+        st.store_commanded_forces(forces, R_frame, s.cmd_force, s.has_cmd_force)
+        phi, theta, thrust = invert_commands(p.heli, ref_p, ref_v, ref_a, hpos, hvel, f_ff, v_air, s.heading)
+        cmds = st.pack_commands(s.heading, theta, phi, thrust)
+        if p.heli.lead.on:  # = CommandFilterInverse.__call__
+            update_state(cmds, p.heli.lead.diff)
+            lead_terms(cmds, p.heli.lead.c1, p.heli.lead.c2, p.heli.lead.diff.rate, p.heli.lead.diff.acc)
+        if s.noise_on:
+            st.add_command_noise(cmds, p.noise, s.noise_std)
+        st.write_controls(mj.ctrl, mj.servo_act, mj.thrust_act, cmds)
+        # ---- Recorder.record ----
+        track_extremes(t, tension, rs.t_loss, rs.max_tension, rs.min_tension)
+        if step % rs.every == 0:
+            k = istate[I_REC_K]
+            record_sample(rs, k, t, pos, vel, euler, omega, des[0], des[3], hpos, hvel, tension, wind, mj.qpos, hk.out_aero,
+                          ref_p, forces, wrench, True, True)  # fmt: skip
+            istate[I_REC_K] = k + 1
+        # ---- Simulation.physics_substeps ----
+        mj_step2(mj.m_ptr, mj.d_ptr)
+        for _ in range(mj.n_sub - 1):
+            mj_step1(mj.m_ptr, mj.d_ptr)
+            hook_kernel(hk)
+            track_extremes(_mj_time(mj), hk.out_tension, rs.t_loss, rs.max_tension, rs.min_tension)
+            mj_step2(mj.m_ptr, mj.d_ptr)
+        istate[I_STEP] = step + 1
+
+
+def _compile_expected() -> bool:
+    """Whether the next call of `_run_steps` compiles it (not loaded in this process,
+    no valid on-disk cache). Uses numba's cache index; False when that is unknown."""
+    if _run_steps.signatures:
+        return False
+    try:
+        return not _run_steps._cache._cache_file._load_index()
+    except Exception:  # pragma: no cover - numba internals moved
+        return False
+
+
+def loop_parts(sim: "Simulation", rec: "Recorder") -> LoopParts:
+    """Every component's `kernel_state()` (after step 0, which starts the filters)."""
+    m, d, idx, sc = sim.model, sim.data, sim.idx, sim.sc
+    i64 = lambda a: np.ascontiguousarray(a, dtype=np.int64)  # noqa: E731
+    time_buf = np.zeros(1)
+    mj = MjState(np.uint64(m._address), np.uint64(d._address), time_buf, np.uint64(time_buf.ctypes.data), d.qpos, d.qvel,
+                 d.ctrl, d.warning.number, int(idx.payload_qpos), int(idx.payload_qvel), sim.heli_q, sim.heli_v,
+                 i64(idx.servo_act), i64(idx.thrust_act), int(sim.n_sub), float(sim.dt_c))  # fmt: skip
+    s = sc.stability
+    step = StepState(sim.desired_frame, sim.measured_feedforward, bool(sim.noise_on), sim.noise_std, float(s.max_pos_err_m),
+                     float(s.max_att_err_deg), sim.g, float(sc.cable.length_m), float(sim.k), sim.heading,
+                     sim.hook_wind_heli_ned, sim.cmd_force_ned, sim.has_cmd_force)  # fmt: skip
+    a = sim.allocator
+    rcg = sim.rcg_diff.kernel_state() if sim.rcg_diff is not None else _disabled_rates(sim.n)
+    return LoopParts(mj, step, sim.hook.kernel_state(d), sim.wind.kernel_state(), int(sim.trajectory.kind), sim.trajectory.params,
+                     sim.payload_ctrl.kernel_state(), a.cable_angle_rad == sim.alpha, a.kernel_state(), rcg,
+                     sim.heli_ctrl.kernel_state(), sim.cmd_noise.kernel_state(), rec.kernel_state())  # fmt: skip
+
+
+def _disabled_rates(n: int):
+    from multilift_mj.control.filters import disabled_state
+
+    return disabled_state((n, 3))
+
+
+class CompiledLoop:
+    """Runs a Simulation's control steps 1…n_steps through `_run_steps` (step 0 has run).
+
+    Everything the kernel touches is an array owned by the simulation's parts (their
+    state is the kernel's state, `loop_parts`); Python resumes exactly where the kernel
+    stopped.
+    """
+
+    def __init__(self, sim: "Simulation", rec: "Recorder", n_steps: int) -> None:
+        self.sim, self.rec, self.n_steps = sim, rec, n_steps
+        self.parts = loop_parts(sim, rec)
+        self.scr = Scratch.empty(sim.n)
+        self.istate = np.zeros(5, dtype=np.int64)
+        self.istate[I_LAST_CHUNK] = 0  # the step progress last ran at (chunk boundaries)
+
+    def _kernel(self, step: int) -> int:
+        ist = self.istate
+        ist[I_STEP], ist[I_NSTEPS], ist[I_REC_K] = step, self.n_steps, self.rec.k
+        code = int(_run_steps(self.parts, self.scr, ist))
+        self.rec.k = int(ist[I_REC_K])
+        return code
+
+    def _observation(self):
+        """The step's observation (and wind, desired state, command) the kernel left in `scr`."""
+        s, sim = Scratch(*(a.copy() for a in self.scr)), self.sim
+        obs = sim.observation(sim.data.time, s.pos, s.vel, s.R, s.euler, s.omega, s.heli_pos, s.heli_vel)
+        return obs, s.wind, DesiredState(*(s.des[i].copy() for i in range(6))), PayloadCommand(s.force, s.moment, s.wrench, s.acc, s.wdot)
+
+    def run(self, progress) -> st.ExitStatus:
+        sim, rec = self.sim, self.rec
+        if sys.stderr.isatty() and _compile_expected():
+            print("multilift: compiling the run loop with numba (once per installation, ~15 s)", file=sys.stderr, flush=True)
+        step = 1
+        while True:
+            code = self._kernel(step)
+            step = int(self.istate[I_STEP])
+            if code == CODE_REFILL:
+                sim.wind.dryden.ensure_noise()
+                sim.cmd_noise.ensure()
+            elif code == CODE_CHUNK:
+                self.istate[I_LAST_CHUNK] = step
+                if progress is not None:
+                    progress(sim.data.time)
+            elif code == CODE_FAILED:
+                obs, wind, _, _ = self._observation()
+                rec.record(step, obs, None, wind)
+                return st.CHECK_STATUS[int(self.istate[I_STATUS])]
+            elif code == CODE_NEED_ALLOC:
+                # The top layer ran; Python allocates and finishes the step (progress too).
+                obs, wind, des, cmd = self._observation()
+                sim.finish_step_from(rec, step, obs, des, wind, cmd, progress)
+                step += 1
+            # At a step boundary now. The last step, or a stop request (Ctrl-C or a
+            # callback): the Python step, which records the final sample.
+            if code == CODE_HANDOFF or step >= self.n_steps or sim.stop_requested:
+                status = sim.python_step(rec, step, self.n_steps, progress)
+                if status is not None:
+                    return status
+                step += 1

@@ -1,0 +1,335 @@
+"""The run loop: observe → control → actuate → step (SPEC §3, §5).
+
+One control step, as data::
+
+    MjData ─observe→ PayloadState, helicopter states, tensions (NED)
+      trajectory ─→ DesiredState ─PayloadController→ wrench (body)
+      ─CableForceAllocator→ cable forces (body) ─formation→ helicopter references
+      ─HelicopterController→ (φ, θ, ψ, T) commands (+ held noise) ─→ d.ctrl
+      ─k × [mj_step1, ForceHook, mj_step2]→ next state ─→ Recorder
+
+The physics step and the control step are separate numbers; their ratio is
+checked once in `config` (an integer).
+
+This module is the readable loop: each layer is called through its component's
+interface and the glue between them through the kernels of `run.step`. `run`
+executes the same steps as one compiled kernel (`run.compiled`) when it can
+(`loop="auto"`): the same kernels on the same state arrays, equal to round-off,
+with Python taking single steps back.
+
+Seams: `Simulation(sc, loop="python")` keeps every step in Python; a `StepProbe`
+sees (and may change) the top layer's command and times each allocation — e.g. the
+moment-response study and the benchmark's per-call timings. A probe implies the
+Python loop.
+"""
+
+from __future__ import annotations
+
+import math
+import signal
+import threading
+import time
+from dataclasses import dataclass
+from typing import Any, Callable
+
+import mujoco
+import numpy as np
+
+from multilift_mj import frames
+from multilift_mj.config import Scenario
+from multilift_mj.control.allocation import CableForceAllocator
+from multilift_mj.control.filters import FilteredDerivative
+from multilift_mj.control.formation import HelicopterReference, cable_geometry
+from multilift_mj.control.helicopter import HelicopterController
+from multilift_mj.control.payload import PayloadCommand, PayloadController, PayloadState
+from multilift_mj.control.trajectory import DesiredState, make_trajectory
+from multilift_mj.geometry import attachment_points
+from multilift_mj.model import ModelIndex, build_spec
+from multilift_mj.physics.hooks import ForceHook
+from multilift_mj.run import step as st
+from multilift_mj.run.assembly import allocator_settings, command_noise_std, equilibrium, make_aero, make_wind
+from multilift_mj.run.compiled import CompiledLoop, compiled_loop_supported
+from multilift_mj.run.recorder import Recorder, RunResult
+from multilift_mj.run.step import ExitStatus, NormalBlocks, Observation
+
+#: Values of `Simulation(loop=...)`.
+LOOPS = ("auto", "python", "compiled")
+
+
+@dataclass
+class StepProbe:
+    """Explicit observation points of the Python loop.
+
+    top(sim, obs, des, cmd) -> PayloadCommand | None: after the top layer; a returned
+        command replaces it (e.g. a probe moment added to the wrench).
+    allocation(sim, wrench_body, result, seconds): after each allocation, with its
+        wall time.
+    control(sim, seconds): after each control step's controller (top layer to d.ctrl),
+        with its wall time.
+    """
+
+    top: Callable[..., PayloadCommand | None] | None = None
+    allocation: Callable[..., None] | None = None
+    control: Callable[..., None] | None = None
+
+
+class Simulation:
+    """A scenario, compiled and ready to run. Create, then call :meth:`run`.
+
+    loop: "auto" (the compiled loop when numba and MuJoCo's C API are there and
+    `sim.compiled_loop` is on, else Python), "python", or "compiled" (whatever
+    `sim.compiled_loop` says; an error at `run` where it cannot run). probe: a `StepProbe` (implies the Python loop).
+    """
+
+    def __init__(self, sc: Scenario, seed: int | None = None, *, loop: str = "auto", probe: StepProbe | None = None) -> None:
+        if loop not in LOOPS:
+            raise ValueError(f"loop = {loop!r}: must be one of {', '.join(LOOPS)}")
+        if probe is not None and loop == "compiled":
+            raise ValueError("a StepProbe needs the Python loop (loop='python' or 'auto')")
+        self.sc = sc
+        self.loop = loop
+        self.probe = probe
+        self.seed = sc.sim.seed if seed is None else int(seed)
+        ss = np.random.SeedSequence(self.seed)
+        wind_ss, noise_ss = ss.spawn(2)
+        self.n = sc.helicopters.count
+        self.g = attachment_points(self.n)
+        self.k = sc.cable.stiffness_n_per_m()
+        self.c = sc.cable.damping(sc.payload.mass_kg)
+        self.mass = sc.payload.mass_kg
+        self.J = sc.payload.inertia()
+        self.alpha = math.radians(sc.cable.angle_deg)
+        self.dt_c = sc.sim.control_dt_s
+        self.n_sub = sc.n_substeps
+        self.trajectory = make_trajectory(sc.trajectory)
+        self.aero = make_aero(sc)
+        self.wind = make_wind(sc, int(wind_ss.generate_state(1)[0]))
+        self.noise_rng = np.random.default_rng(noise_ss)
+        self.cmd_noise = NormalBlocks(self.noise_rng, 4 * self.n)
+        self.payload_ctrl = PayloadController(self.mass, self.J, sc.control, self.dt_c)
+        self.allocator = CableForceAllocator(self.g, allocator_settings(sc))
+        self.heli_ctrl = HelicopterController(self.n, sc.control, dt=self.dt_c)
+        self.init = equilibrium(self.trajectory.sample(0.0), self.wind.mean_ned, self.aero, self.mass, self.payload_ctrl,
+                                self.allocator, self.g, sc.cable.length_m, self.k, self.alpha)  # fmt: skip
+        self.spec = build_spec(sc, self.init)
+        self.model = self.spec.compile()
+        self.data = mujoco.MjData(self.model)
+        self.idx = ModelIndex.resolve(self.model)
+        mujoco.mj_resetDataKeyframe(self.model, self.data, 0)
+        self.hook = ForceHook(self.model, self.idx, sc.cable.length_m, self.k, self.c, self.aero, heli_drag=True)
+        self.heading = np.full(self.n, self.init.heli_euler[0, 2])
+        self.heli_q = np.ascontiguousarray(self.idx.heli_qpos[:, None] + np.arange(3), dtype=np.int64)
+        self.heli_v = np.ascontiguousarray(self.idx.heli_qvel[:, None] + np.arange(3), dtype=np.int64)
+        self._qpos, self._qvel = self.data.qpos, self.data.qvel  # views, valid for the data's life
+        tau = sc.control.formation_rate_tau_s
+        self.rcg_diff = FilteredDerivative((self.n, 3), self.dt_c, tau) if tau > 0 else None
+        #: The wind the helicopters' drag sees this control step (N, 3) NED.
+        self.hook_wind_heli_ned = np.zeros((self.n, 3))
+        # Commanded cable forces (NED) of the previous step, for the "commanded" feed-forward.
+        self.cmd_force_ned = np.zeros((self.n, 3))
+        self.has_cmd_force = np.zeros(1, dtype=np.bool_)
+        self.desired_frame = sc.control.formation_reference == "desired"
+        self.measured_feedforward = sc.control.cable_force_feedforward == "measured"
+        self.noise_on = sc.noise.enabled
+        self.noise_std = command_noise_std(sc)
+        self.stop_requested = False
+        self.fallback_steps = 0
+
+    # --- observation ---------------------------------------------------------
+    def observe_state(self) -> tuple:
+        """Kinematic state (NED/FRD) from qpos/qvel: pos, vel, R, euler, omega, heli_pos, heli_vel."""
+        return frames.observe_mj(self._qpos, self._qvel, self.idx.payload_qpos, self.idx.payload_qvel, self.heli_q, self.heli_v)
+
+    def observe(self, state: tuple | None = None) -> Observation:
+        """Observation after the force hook ran (it supplies the measured tensions)."""
+        pos, vel, R, euler, omega, heli_pos, heli_vel = self.observe_state() if state is None else state
+        return self.observation(self.data.time, pos, vel, R, euler, omega, heli_pos, heli_vel)
+
+    def observation(self, t, pos, vel, R, euler, omega, heli_pos, heli_vel) -> Observation:
+        tension = self.hook.tension.copy()
+        return Observation(t=t, payload=PayloadState(pos=pos, vel=vel, R=R, euler=euler, omega=omega), heli_pos=heli_pos,
+                           heli_vel=heli_vel, tension=tension, cable_force_ned=tension[:, None] * self.hook.direction_ned)  # fmt: skip
+
+    # --- one control step ----------------------------------------------------
+    # The compiled loop (run/compiled.py) performs exactly these calls in this order.
+    def control(self, obs: Observation, des: DesiredState | None = None) -> dict[str, Any]:
+        """One control step from an observation; writes d.ctrl. `des` = trajectory at obs.t."""
+        if des is None:
+            des = self.trajectory.sample(obs.t)
+        cmd = self.control_top(obs, des)
+        return self.control_bottom(obs, des, cmd, self.allocate(cmd))
+
+    def allocation_frame(self, des: DesiredState, obs: Observation) -> np.ndarray:
+        """R (3,3) FRD→NED of the frame the wrench is expressed in (`step.allocation_frame`)."""
+        return st.allocation_frame(self.desired_frame, des.euler, obs.payload.R)
+
+    def control_top(self, obs: Observation, des: DesiredState) -> PayloadCommand:
+        """Top layer: the payload wrench command (allocation frame)."""
+        R_d = frames.euler_to_dcm_one(des.euler) if self.desired_frame else None
+        cmd = self.payload_ctrl.update(des, obs.payload, R_d)
+        if self.probe is not None and self.probe.top is not None:
+            cmd = self.probe.top(self, obs, des, cmd) or cmd
+        return cmd
+
+    def allocate(self, cmd: PayloadCommand):
+        """Middle layer: cable forces (body) for the commanded wrench."""
+        if self.probe is None or self.probe.allocation is None:
+            return self.allocator.allocate(cmd.wrench_body, self.alpha)
+        t0 = time.perf_counter()
+        res = self.allocator.allocate(cmd.wrench_body, self.alpha)
+        self.probe.allocation(self, cmd.wrench_body, res, time.perf_counter() - t0)
+        return res
+
+    def formation_rates(self, r_cg: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Filtered, limited body-frame rates of r^CG (N,3) from successive commands (zeros when off)."""
+        if self.rcg_diff is None:
+            z = np.zeros((self.n, 3))
+            return z, z
+        return st.limited_rates(*self.rcg_diff(r_cg))
+
+    def control_bottom(self, obs: Observation, des: DesiredState, cmd: PayloadCommand, res) -> dict[str, Any]:
+        """After the allocation: formation, helicopter inversion, lead, noise → d.ctrl."""
+        self.payload_ctrl.hold_integrators = not res.feasible
+        p = obs.payload
+        R_frame = self.allocation_frame(des, obs)
+        r_cg = cable_geometry(res.forces_body, self.g, self.sc.cable.length_m, self.k)[0]
+        rate, racc = self.formation_rates(r_cg)
+        ref_p, ref_v, ref_a = st.formation_references(self.desired_frame, r_cg, des.pos, des.vel, des.acc, des.euler, des.euler_rate,
+                                                      des.euler_acc, R_frame, p.pos, p.vel, p.omega, cmd.acc_ned, cmd.omega_dot_body, rate, racc)  # fmt: skip
+        st.hold_heading(des.vel, self.heading)
+        v_air = obs.heli_vel - self.hook_wind_heli_ned
+        f_ff = st.cable_feedforward(self.measured_feedforward, self.has_cmd_force, obs.tension, self.hook.direction_ned, self.cmd_force_ned)
+        st.store_commanded_forces(res.forces_body, R_frame, self.cmd_force_ned, self.has_cmd_force)
+        hc = self.heli_ctrl.update(ref_p, ref_v, ref_a, obs.heli_pos, obs.heli_vel, f_ff, v_air, self.heading)
+        cmds = st.pack_commands(hc.psi, hc.theta, hc.phi, hc.thrust)
+        if self.heli_ctrl.lead is not None:
+            cmds = self.heli_ctrl.lead(cmds)
+        if self.noise_on:
+            self.cmd_noise.ensure()
+            st.add_command_noise(cmds, self.cmd_noise.kernel_state(), self.noise_std)
+        st.write_controls(self.data.ctrl, self.idx.servo_act, self.idx.thrust_act, cmds)
+        return {"des": des, "cmd": cmd, "alloc": res, "ref": HelicopterReference(ref_p, ref_v, ref_a, r_cg)}
+
+    # --- the loop -------------------------------------------------------------
+    def begin_control_step(self) -> tuple[Observation, np.ndarray]:
+        """First half of a control step: kinematics (mj_step1), then
+        `prepare_control_step`. Returns (obs, wind NED)."""
+        mujoco.mj_step1(self.model, self.data)
+        return self.prepare_control_step()
+
+    def prepare_control_step(self) -> tuple[Observation, np.ndarray]:
+        """After mj_step1: the wind for this control step, the force hook, the
+        observation (the dm_control environment steps through here too)."""
+        state = self.observe_state()
+        wind = self.wind.step(self.dt_c, state[0], state[1], self.hook_wind_heli_ned)
+        st.set_hook_wind(wind, self.hook_wind_heli_ned, self.hook.wind_payload_mj, self.hook.wind_heli_mj)
+        self.hook(self.model, self.data)
+        return self.observe(state), wind
+
+    def physics_substeps(self, track: Callable[[float, np.ndarray], None] | None = None, n_sub: int | None = None) -> None:
+        """Second half: mj_step2 with the controls just written, then the remaining
+        physics sub-steps of the control step (each mj_step1 → hook → mj_step2).
+        `track(t, tension)` sees every sub-step's tensions. n_sub: physics steps per
+        control step (default the scenario's)."""
+        m, d, hook = self.model, self.data, self.hook
+        mujoco.mj_step2(m, d)
+        for _ in range((self.n_sub if n_sub is None else n_sub) - 1):
+            mujoco.mj_step1(m, d)
+            hook(m, d)
+            if track is not None:
+                track(d.time, hook.tension)
+            mujoco.mj_step2(m, d)
+
+    def check(self, obs: Observation, des: DesiredState) -> ExitStatus:
+        """Stability code 1 conditions (SPEC §5), every control step."""
+        s = self.sc.stability
+        code = st.check_state(self._qpos, self._qvel, self.data.warning.number, des.pos, des.euler, obs.payload.pos,
+                              obs.payload.euler, s.max_pos_err_m, s.max_att_err_deg)  # fmt: skip
+        return st.CHECK_STATUS[code]
+
+    def uses_compiled_loop(self) -> bool:
+        """Whether `run` hands steps 1… to the compiled loop (see `loop`)."""
+        if self.loop == "python" or self.probe is not None:
+            return False
+        ok = compiled_loop_supported() and self.hook.native
+        if self.loop == "compiled":
+            if not ok:
+                raise RuntimeError("loop='compiled' needs numba and MuJoCo's C API (mj_step1, mj_step2, mj_getState)")
+            return True
+        return ok and self.sc.sim.compiled_loop
+
+    def run(self, progress: Callable[[float], None] | None = None, keep_on_interrupt: bool = False) -> RunResult:
+        """Simulate the scenario's duration. With keep_on_interrupt, Ctrl-C ends the run
+        early and returns what ran (exit status INTERRUPTED) instead of raising.
+        `progress(t)` is called after every control step the Python loop runs, and every
+        `run.compiled.CHUNK_STEPS` steps (5 s simulated) in the compiled loop."""
+        n_steps = int(round(self.sc.sim.duration_s / self.dt_c))
+        rec = Recorder(self, n_steps)
+        wall0 = time.perf_counter()
+        self.wind.reset(self.init.payload_pos, np.zeros(3))
+        self.stop_requested = False
+        previous = None
+        if keep_on_interrupt and threading.current_thread() is threading.main_thread():
+            # Ctrl-C only raises a flag that the loop reads between control steps: an
+            # exception raised inside a compiled kernel would surface as a SystemError.
+            def request_stop(signum, frame):
+                self.stop_requested = True
+
+            previous = signal.signal(signal.SIGINT, request_stop)
+        try:
+            status = self._loop(rec, n_steps, progress)
+        except KeyboardInterrupt:
+            if not keep_on_interrupt:
+                raise
+            status = ExitStatus.INTERRUPTED
+        finally:
+            if previous is not None:
+                signal.signal(signal.SIGINT, previous)
+        return rec.finish(status, time.perf_counter() - wall0, self.fallback_steps)
+
+    def _loop(self, rec: Recorder, n_steps: int, progress) -> ExitStatus:
+        self.fallback_steps = 0
+        for step in range(n_steps + 1):
+            status = self.python_step(rec, step, n_steps, progress)
+            if status is not None:
+                return status
+            if step == 0 and n_steps > 1 and self.uses_compiled_loop():
+                # Step 0 ran here (it starts every filter and the allocator); the rest
+                # runs compiled, handing single steps back when it needs Python.
+                return CompiledLoop(self, rec, n_steps).run(progress)
+        return ExitStatus.COMPLETED  # pragma: no cover - the last step returns
+
+    def python_step(self, rec: Recorder, step: int, n_steps: int, progress) -> ExitStatus | None:
+        """One control step of the loop; returns the run's final status after the last
+        step or a failed check (the final sample is recorded), else None."""
+        obs, wind = self.begin_control_step()
+        des = self.trajectory.sample(obs.t)
+        status = self.check(obs, des)
+        if self.stop_requested and status is ExitStatus.COMPLETED:
+            status = ExitStatus.INTERRUPTED
+        if status is not ExitStatus.COMPLETED or step == n_steps:
+            rec.record(step, obs, None, wind)
+            return status
+        self.finish_step_from(rec, step, obs, des, wind, None, progress)
+        return None
+
+    def finish_step_from(self, rec: Recorder, step: int, obs: Observation, des: DesiredState, wind: np.ndarray, cmd, progress) -> None:
+        """The rest of a control step after the check (and the top layer, if `cmd` is given)."""
+        timed = self.probe is not None and self.probe.control is not None
+        t0 = time.perf_counter() if timed else 0.0
+        if cmd is None:
+            out = self.control(obs, des)
+        else:
+            out = self.control_bottom(obs, des, cmd, self.allocate(cmd))
+        if timed:
+            self.probe.control(self, time.perf_counter() - t0)
+        self.fallback_steps += not out["alloc"].feasible
+        rec.record(step, obs, out, wind)
+        self.physics_substeps(rec.track_physics)
+        if progress is not None:
+            progress(self.data.time)
+
+
+def run_scenario(sc: Scenario, seed: int | None = None, progress: Callable[[float], None] | None = None, keep_on_interrupt: bool = False) -> RunResult:
+    """Build and run one scenario headless; no files written (see `storage.write_run`)."""
+    return Simulation(sc, seed).run(progress, keep_on_interrupt)

@@ -1,0 +1,74 @@
+"""Studies that write CSV / PNG / JSON into a folder (``multilift analyze``, ``multilift wind``).
+
+* `multilift_mj.studies.geometry` — conditioning of the least-norm allocation over
+  the attachment geometry (``analyze geometry``).
+* `multilift_mj.studies.controllability` — hover controllability by cable tensions
+  and directions (``analyze controllability``).
+* `multilift_mj.studies.response` — moment realisation by the lower layers, a
+  frequency response (``analyze moment-response``).
+* `multilift_mj.studies.wind_spectrum` — a Dryden gust series against its PSD
+  (``multilift wind``).
+
+The names below are re-exported lazily (on first access): the geometry and
+controllability studies import matplotlib, the moment response the simulator.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+#: name → submodule that defines it.
+_EXPORTS = {
+    # geometry
+    "Container": "geometry",
+    "CONEX": "geometry",
+    "ISO_20FT": "geometry",
+    "ISO_20FT_CORNER_FITTINGS_M": "geometry",
+    "GEOMETRY_CSV": "geometry",
+    "GEOMETRY_MIN_PLOT": "geometry",
+    "GEOMETRY_MAP_PLOT": "geometry",
+    "symmetric_attachments": "geometry",
+    "least_norm_map": "geometry",
+    "pseudo_inverse_condition": "geometry",
+    "symmetric_condition_grid": "geometry",
+    "geometry_study": "geometry",
+    # controllability
+    "DEFAULT_MASS_KG": "controllability",
+    "TENSION_CSV": "controllability",
+    "TENSION_PLOT": "controllability",
+    "DIRECTION_CSV": "controllability",
+    "DIRECTION_PLOT": "controllability",
+    "attachment_angle": "controllability",
+    "cable_directions": "controllability",
+    "hover_trim_wrench": "controllability",
+    "hover_state_matrix": "controllability",
+    "normalised_input_matrix": "controllability",
+    "controllability_matrix": "controllability",
+    "controllable_part_logdet": "controllability",
+    "tension_controllability_det": "controllability",
+    "direction_input_forces": "controllability",
+    "direction_controllability_logdet": "controllability",
+    "controllability_study": "controllability",
+    # moment response
+    "ResponsePoint": "response",
+    "moment_response": "response",
+    "moment_response_study": "response",
+    # wind spectrum
+    "wind_command": "wind_spectrum",
+}
+
+__all__ = list(_EXPORTS)
+
+
+def __getattr__(name: str) -> Any:
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f"{__name__}.{module}"), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *_EXPORTS})
