@@ -15,9 +15,14 @@ import sys
 from pathlib import Path
 from typing import Any, Sequence
 
+from multilift_mj import __version__
 from multilift_mj.config import ConfigError, load_scenario, parse_override
+from multilift_mj.data import SCENARIO_PATH_ENV
 
-REPO_ROOT = Path(__file__).resolve().parents[1]
+#: Default output root: renders/ under the current directory (never the installation).
+RENDERS = Path("renders")
+#: Largest video frame side, px (MuJoCo's offscreen buffer; 8K).
+MAX_VIDEO_SIDE = 8192
 
 
 class UsageError(Exception):
@@ -49,34 +54,164 @@ def _progress(total: float, desc: str):
     return cb, bar.close
 
 
+# --- checks before any work (SPEC §11): exit 2, one line, nothing written -------------
+
+
+def _scenario(name: str, sets: Sequence[str] | None) -> Any:
+    """The scenario, validated, and its file inputs (the aero table) read in full."""
+    sc = load_scenario(name, _overrides(sets))
+    if sc.aero.enabled and sc.aero.table:
+        from multilift_mj.physics.aero import table_problem
+
+        problem = table_problem(sc.aero.table)
+        if problem is not None:
+            raise ConfigError(f"{sc.source}: aero.table = {sc.aero.table!r}: {problem}")
+    return sc
+
+
+def _number(name: str, v: float, lo: float, hi: float, lo_open: bool = False) -> None:
+    """--name must be a finite number in [lo, hi] ((lo, hi] with lo_open)."""
+    import math
+
+    if not (math.isfinite(v) and (v > lo if lo_open else v >= lo) and v <= hi):
+        raise UsageError(f"--{name} = {v}: must be a finite number in {'(' if lo_open else '['}{lo:g}, {hi:g}]")
+
+
+def _out_dir(path: Path, what: str = "--out") -> Path:
+    from multilift_mj import storage
+
+    storage.check_output_dir(path, what)
+    return path
+
+
+def _out_file(path: str | None, what: str = "-o") -> None:
+    if path:
+        from multilift_mj import storage
+
+        storage.check_output_file(path, what)
+
+
+def _write_text_output(path: str, text: str) -> None:
+    """`text` to a file (through a symlink or into a device or FIFO), or stdout for "-"."""
+    if path == "-":
+        sys.stdout.write(text)
+        sys.stdout.flush()
+    else:
+        from multilift_mj.storage import write_text
+
+        write_text(path, text)
+
+
+def _gl_problem() -> str | None:
+    """Why MuJoCo cannot load the GL backend MUJOCO_GL names (its library is missing), or None.
+
+    MuJoCo loads that backend when it is imported; without its library the import itself
+    fails deep inside PyOpenGL ("'NoneType' object has no attribute 'glGetError'")."""
+    gl = os.environ.get("MUJOCO_GL", "").strip().lower()
+    libs = {"osmesa": ("OSMesa", "libosmesa6", "egl"), "egl": ("EGL", "libegl1 libgl1-mesa-dri", "osmesa")}
+    if gl not in libs:
+        return None
+    import ctypes.util
+
+    lib, pkg, other = libs[gl]
+    if ctypes.util.find_library(lib) is not None:
+        return None
+    return f"MUJOCO_GL={gl}: lib{lib} is not installed, so MuJoCo cannot render; install it (apt-get install {pkg}), or set MUJOCO_GL={other}, or unset MUJOCO_GL"
+
+
+def _check_gl(a: argparse.Namespace) -> None:
+    """Commands that render: the GL backend must work (said before any simulation runs).
+    The others never render: a MUJOCO_GL whose library is missing is dropped for them."""
+    renders = a.func is cmd_render or (a.func is cmd_run and a.video)
+    problem = _gl_problem()
+    if problem is not None and renders:
+        raise UsageError(problem)
+    if problem is not None and "mujoco" not in sys.modules:
+        os.environ.pop("MUJOCO_GL", None)
+    if renders:
+        from multilift_mj import render
+
+        try:
+            render.select_gl_backend()
+        except render.RenderError as e:
+            raise UsageError(str(e)) from None
+
+
+class _StopSignals:
+    """While the body runs, SIGTERM is handled as Ctrl-C (SIGINT: whatever handles that
+    at the time, e.g. `Simulation.run`'s stop request), and a Ctrl-C is remembered, so a
+    library that turns the KeyboardInterrupt into another error (ffmpeg's pipe in
+    mediapy) is still reported as an interruption (exit 130)."""
+
+    def __init__(self) -> None:
+        self.seen = False
+        self._old: dict[int, Any] = {}
+
+    def __enter__(self) -> "_StopSignals":
+        import signal
+        import threading
+
+        if threading.current_thread() is threading.main_thread():
+            self._old[signal.SIGINT] = signal.signal(signal.SIGINT, self._int)
+            self._old[signal.SIGTERM] = signal.signal(signal.SIGTERM, self._term)
+        return self
+
+    def _int(self, signum: int, frame: Any) -> None:  # noqa: ARG002
+        self.seen = True
+        raise KeyboardInterrupt
+
+    def _term(self, signum: int, frame: Any) -> None:  # noqa: ARG002
+        import signal
+
+        os.kill(os.getpid(), signal.SIGINT)
+
+    def __exit__(self, exc_type: Any, exc: Any, tb: Any) -> bool:
+        import signal
+
+        for sig, old in self._old.items():
+            signal.signal(sig, old)
+        self.seen = self.seen or exc_type is KeyboardInterrupt
+        if exc_type is not None and exc_type is not KeyboardInterrupt and self.seen:
+            raise KeyboardInterrupt from None
+        return False
+
+
+def _fmt(v: Any, spec: str) -> str:
+    return format(v, spec) if isinstance(v, (int, float)) else "n/a"
+
+
 def cmd_run(a: argparse.Namespace) -> int:
-    sc = load_scenario(a.scenario, _overrides(a.set))
-    if a.seed is not None and a.seed < 0:
-        raise UsageError(f"--seed = {a.seed}: must be >= 0")
+    sc = _scenario(a.scenario, a.set)
+    if a.seed is not None and not 0 <= a.seed < 2**63:
+        raise UsageError(f"--seed = {a.seed}: must be in [0, 2**63)")
     from multilift_mj import storage as io
+
+    out = Path(a.out) if a.out else RENDERS / sc.scenario.name
+    io.check_run_dir(out)  # before the simulation, not after it
     from multilift_mj.run import run_scenario
 
-    out = Path(a.out) if a.out else REPO_ROOT / "renders" / sc.scenario.name
-    cb, close = _progress(sc.sim.duration_s, sc.scenario.name)
-    try:
-        result = run_scenario(sc, seed=a.seed, progress=cb, keep_on_interrupt=True)
-    finally:
-        close()
-    io.write_run(out, result)
-    s = result.summary
-    print(
-        f"{sc.scenario.name}: stability {s['stability_code']} ({s['stability_reason']}), "
-        f"mean/max pos err {s['mean_pos_err_m']:.3f}/{s['max_pos_err_m']:.3f} m, "
-        f"mean/max att err {s['mean_att_err_deg']:.3f}/{s['max_att_err_deg']:.3f} deg, "
-        f"tension {s['min_tension_N']:.0f}..{s['max_tension_N']:.0f} N, min separation {s['min_separation_m']:.1f} m, "
-        f"{s['realtime_factor']:.0f}x real time"
-    )
-    if not a.no_plots:
-        from multilift_mj.plots import plot_run
+    with _StopSignals():
+        cb, close = _progress(sc.sim.duration_s, sc.scenario.name)
+        try:
+            result = run_scenario(sc, seed=a.seed, progress=cb, keep_on_interrupt=True)
+        finally:
+            close()
+        io.write_run(out, result)
+        s = result.summary
+        print(
+            f"{sc.scenario.name}: stability {s['stability_code']} ({s['stability_reason']}), "
+            f"mean/max pos err {_fmt(s['mean_pos_err_m'], '.3f')}/{_fmt(s['max_pos_err_m'], '.3f')} m, "
+            f"mean/max att err {_fmt(s['mean_att_err_deg'], '.3f')}/{_fmt(s['max_att_err_deg'], '.3f')} deg, "
+            f"tension {_fmt(s['min_tension_N'], '.0f')}..{_fmt(s['max_tension_N'], '.0f')} N, min separation {_fmt(s['min_separation_m'], '.1f')} m"
+            f"{' (closer than control.min_separation_m)' if s.get('separation_violated') else ''}, "
+            f"{_fmt(s['realtime_factor'], '.0f')}x real time"
+        )
+        if not a.no_plots:
+            from multilift_mj.plots import plot_run
 
-        plot_run(out)
-    if a.video:
-        print(f"wrote {render_video(out)}")
+            plot_run(out)
+        if a.video:
+            print(f"wrote {render_video(out)}")
     print(f"wrote {out}")
     if result.summary.get("interrupted"):
         print("multilift: interrupted: the run so far was written", file=sys.stderr)
@@ -85,17 +220,24 @@ def cmd_run(a: argparse.Namespace) -> int:
 
 
 def cmd_model(a: argparse.Namespace) -> int:
-    sc = load_scenario(a.scenario, _overrides(a.set))
+    sc = _scenario(a.scenario, a.set)
+    _out_file(a.output)
     from multilift_mj.model import model_xml
     from multilift_mj.run import Simulation
 
     xml = model_xml(Simulation(sc).spec)
-    if a.output:
-        from multilift_mj.storage import write_text
+    _write_text_output(a.output or "-", xml)
+    return 0
 
-        write_text(a.output, xml)
+
+def cmd_scenarios(a: argparse.Namespace) -> int:
+    from multilift_mj import catalog
+
+    if a.action == "show":
+        overrides = _overrides(a.set)
+        sys.stdout.write(catalog.resolved_toml(load_scenario(a.scenario, overrides), overrides))
     else:
-        sys.stdout.write(xml)
+        sys.stdout.write(catalog.table())
     return 0
 
 
@@ -119,12 +261,16 @@ def cmd_plot(a: argparse.Namespace) -> int:
 def render_video(run_dir: Path, output=None, camera=None, fps: int = 30, size: str = "1280x720", speed=None) -> Path:
     from multilift_mj import render
 
+    _number("fps", fps, 0, 1000, lo_open=True)
+    if speed is not None:
+        _number("speed", speed, 0, 1e6, lo_open=True)
+    _out_file(output)
+    if output == "-":
+        raise UsageError("-o -: a video cannot go to standard output; give a file")
     try:
         wh = render.parse_size(size)
-        if fps <= 0:
-            raise ValueError(f"--fps = {fps}: must be > 0")
-        if speed is not None and speed <= 0:
-            raise ValueError(f"--speed = {speed}: must be > 0")
+        if max(wh) > MAX_VIDEO_SIDE:
+            raise ValueError(f"--size {size}: at most {MAX_VIDEO_SIDE} pixels a side")
         return render.render_run(run_dir, output=output, camera=camera, fps=fps, size=wh, speed=speed)
     except (ValueError, FileNotFoundError) as e:
         raise UsageError(str(e)) from None
@@ -133,7 +279,9 @@ def render_video(run_dir: Path, output=None, camera=None, fps: int = 30, size: s
 
 
 def cmd_render(a: argparse.Namespace) -> int:
-    out = render_video(_run_dir(a.run_dir), a.output, a.camera, a.fps, a.size, a.speed)
+    run_dir = _run_dir(a.run_dir)
+    with _StopSignals():  # Ctrl-C: exit 130, the partial video is removed (storage.atomic_path)
+        out = render_video(run_dir, a.output, a.camera, a.fps, a.size, a.speed)
     print(f"wrote {out}")
     return 0
 
@@ -141,13 +289,15 @@ def cmd_render(a: argparse.Namespace) -> int:
 def cmd_wind(a: argparse.Namespace) -> int:
     from multilift_mj.studies.wind_spectrum import wind_command
 
-    for name in ("W20", "duration", "dt"):
-        v = getattr(a, name)
-        if not v > 0:
-            raise UsageError(f"--{name} = {v}: must be > 0")
-    if a.airspeed < 0 or a.altitude < 0:
-        raise UsageError("--airspeed and --altitude must be >= 0")
-    out = Path(a.out) if a.out else REPO_ROOT / "renders" / "wind"
+    for name, hi in (("W20", 100.0), ("duration", 1e7), ("dt", 10.0)):
+        _number(name, getattr(a, name), 0.0, hi, lo_open=True)
+    _number("airspeed", a.airspeed, 0.0, 1000.0)
+    _number("altitude", a.altitude, 0.0, 1e5)
+    if a.duration / a.dt > 1e7:
+        raise UsageError(f"--duration = {a.duration} with --dt = {a.dt}: {a.duration / a.dt:.3g} samples, at most 1e7")
+    if not 0 <= a.seed < 2**63:
+        raise UsageError(f"--seed = {a.seed}: must be in [0, 2**63)")
+    out = _out_dir(Path(a.out) if a.out else RENDERS / "wind")
     path = wind_command(a.W20, a.altitude, a.airspeed, a.duration, a.dt, a.seed, out)
     print(f"wrote {path} and {path.parent / 'wind_psd.png'}")
     return 0
@@ -156,7 +306,7 @@ def cmd_wind(a: argparse.Namespace) -> int:
 def cmd_analyze(a: argparse.Namespace) -> int:
     from multilift_mj import studies as analysis
 
-    out = Path(a.out) if a.out else REPO_ROOT / "renders" / "analysis"
+    out = _out_dir(Path(a.out) if a.out else RENDERS / "analysis")
     if a.study == "geometry":
         res = analysis.geometry_study(out)
     elif a.study == "controllability":
@@ -165,7 +315,7 @@ def cmd_analyze(a: argparse.Namespace) -> int:
         from multilift_mj.config import load_scenario
         from multilift_mj.studies.response import moment_response_study
 
-        load_scenario(a.scenario)  # bad name: one line, exit 2
+        _scenario(a.scenario, None)  # bad name or file: one line, exit 2
         res = moment_response_study(out, a.scenario)
     print(json.dumps(res, indent=2, default=str)[:4000])
     print(f"wrote {out}")
@@ -175,7 +325,7 @@ def cmd_analyze(a: argparse.Namespace) -> int:
 def cmd_validate(a: argparse.Namespace) -> int:
     from multilift_mj.validation import run_validation
 
-    out = Path(a.out) if a.out else REPO_ROOT / "renders" / "validation"
+    out = _out_dir(Path(a.out) if a.out else RENDERS / "validation")
     run_validation(out, quick=a.quick)
     print(f"wrote {out / 'report.json'}")
     return 0
@@ -205,28 +355,88 @@ def cmd_sweep(a: argparse.Namespace) -> int:
 
 
 def cmd_bench(a: argparse.Namespace) -> int:
+    if not 1 <= a.repeats <= 1000:
+        raise UsageError(f"--repeats = {a.repeats}: must be in [1, 1000]")
+    _out_file(a.out, "--out")
     from multilift_mj.bench import run_bench
 
     res = run_bench(repeats=a.repeats, quick=a.quick)
     text = json.dumps(res, indent=2)
     print(text)
-    if a.out:
-        from multilift_mj.storage import write_text
-
-        write_text(a.out, text + "\n")
+    if a.out and a.out != "-":  # "-": standard output, where it went already
+        _write_text_output(a.out, text + "\n")
     return 0
+
+
+SCENARIO_HELP = "scenario name (`multilift scenarios` lists them) or path to a .toml file"
+RUN_DIR_HELP = "a run folder written by `multilift run`"
+
+#: One example per command (shown at the end of its --help).
+EXAMPLES = {
+    "run": "multilift run hover_mc_cable_angle --set sim.duration_s=5 --no-plots",
+    "model": "multilift model transport_4heli -o transport_4heli.xml",
+    "scenarios": "multilift scenarios show transport_4heli > my_transport.toml",
+    "show": "multilift scenarios show hover_mc_cable_angle --set cable.angle_deg=35",
+    "plot": "multilift plot renders/hover_mc_cable_angle",
+    "render": "multilift render renders/transport_4heli --camera overview --speed 20",
+    "wind": "multilift wind --W20 15 --altitude 10 --duration 600 --out wind15",
+    "analyze": "multilift analyze moment-response --scenario transport_4heli",
+    "validate": "multilift validate --quick",
+    "sweep": "multilift sweep hover_mc_cable_angle --grid wind.speed_mps=4,12 --seeds 5 --workers 2",
+    "bench": "multilift bench --quick --repeats 1",
+}
+
+
+class _Help(argparse.RawDescriptionHelpFormatter):
+    """Shows each option's default (where it has one) and keeps the examples' lines."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        if action.option_strings and action.default not in (None, False, argparse.SUPPRESS) and "default" not in text:
+            text += " (default: %(default)s)"
+        return text
+
+
+def _finish_help(parser: argparse.ArgumentParser) -> None:
+    """Every command: the formatter above, its one-line help as description, its example,
+    and --scenario-dir where it takes a scenario."""
+    for action in parser._actions:
+        if not isinstance(action, argparse._SubParsersAction):
+            continue
+        helps = {c.dest: c.help for c in action._choices_actions}
+        for name, sp in action.choices.items():
+            sp.formatter_class = _Help
+            sp.description = sp.description or helps.get(name)
+            if sp.epilog is None and name in EXAMPLES:
+                sp.epilog = f"example:\n  {EXAMPLES[name]}"
+            takes_scenario = name == "scenarios" or any(a.dest == "scenario" for a in sp._actions)
+            if takes_scenario and not any(a.dest == "scenario_dir" for a in sp._actions):
+                sp.add_argument(  # SUPPRESS: a subcommand's absent option keeps its parent's value
+                    "--scenario-dir", action="append", metavar="DIR", default=argparse.SUPPRESS,
+                    help=f"also look scenario names up in DIR, before the shipped ones (repeatable; or ${SCENARIO_PATH_ENV})",
+                )
+            _finish_help(sp)
+
+
+def _use_scenario_dirs(a: argparse.Namespace) -> None:
+    dirs = getattr(a, "scenario_dir", None) or []
+    for d in dirs:
+        if not Path(d).is_dir():
+            raise UsageError(f"--scenario-dir {d}: not a folder")
+    if dirs:
+        os.environ[SCENARIO_PATH_ENV] = os.pathsep.join([*dirs, *filter(None, [os.environ.get(SCENARIO_PATH_ENV)])])
 
 
 def _register_tools(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("plot", help="re-draw the plots of a run folder")
-    p.add_argument("run_dir")
+    p.add_argument("run_dir", help=RUN_DIR_HELP)
     p.set_defaults(func=cmd_plot)
 
     p = sub.add_parser("render", help="render video.mp4 of a saved run (replays qpos)")
-    p.add_argument("run_dir")
+    p.add_argument("run_dir", help=RUN_DIR_HELP)
     p.add_argument("-o", "--output", help="video file (default RUN_DIR/video.mp4)")
     p.add_argument("--camera", help="camera name: chase (default), overview, top")
-    p.add_argument("--fps", type=int, default=30)
+    p.add_argument("--fps", type=int, default=30, help="video frames per second")
     p.add_argument("--size", default="1280x720", help="WxH, even numbers")
     p.add_argument("--speed", type=float, help="playback speed-up (default: ~60 s of video)")
     p.set_defaults(func=cmd_render)
@@ -237,47 +447,57 @@ def _register_tools(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--airspeed", type=float, default=10.0, help="m/s")
     p.add_argument("--duration", type=float, default=600.0, help="s")
     p.add_argument("--dt", type=float, default=0.02, help="s")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--out", help="folder (default renders/wind)")
+    p.add_argument("--seed", type=int, default=0, help="random seed of the realisation")
+    p.add_argument("--out", help="folder (default ./renders/wind/)")
     p.set_defaults(func=cmd_wind)
 
     p = sub.add_parser("analyze", help="attachment geometry, cable-force controllability, moment realisation")
-    p.add_argument("study", choices=["geometry", "controllability", "moment-response"])
+    p.add_argument("study", choices=["geometry", "controllability", "moment-response"], help="which study to run")
     p.add_argument("--scenario", default="transport_4heli", help="for moment-response (default transport_4heli)")
-    p.add_argument("--out", help="folder (default renders/analysis)")
+    p.add_argument("--out", help="folder (default ./renders/analysis/)")
     p.set_defaults(func=cmd_analyze)
 
     p = sub.add_parser("validate", help="hand-written equations of motion vs MuJoCo")
-    p.add_argument("--out", help="folder (default renders/validation)")
+    p.add_argument("--out", help="folder (default ./renders/validation/)")
     p.add_argument("--quick", action="store_true", help="reduced check (as in the tests)")
     p.set_defaults(func=cmd_validate)
 
     p = sub.add_parser("sweep", help="Monte Carlo sweep over a scenario grid")
-    p.add_argument("scenario")
+    p.add_argument("scenario", help=SCENARIO_HELP)
     p.add_argument("--workers", type=int, help="local processes (default: cores)")
-    p.add_argument("--scheduler", help="Dask scheduler address tcp://host:8786 (or 'local')")
+    p.add_argument("--scheduler", help="Dask: a scheduler address tcp://host:8786, a scheduler file, or 'local' (a throwaway local cluster); default: local processes")
     p.add_argument("--resume", action="store_true", help="run only what is missing (failed runs are retried)")
     p.add_argument("--overwrite", action="store_true", help="start afresh in a folder that holds an earlier sweep")
     p.add_argument("--seeds", type=int, help="replicates per cell (default: scenario [sweep].seeds)")
     p.add_argument("--grid", action="append", metavar="KEY=V1,V2,...", help="swept key and values (repeatable)")
     p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario key (repeatable)")
-    p.add_argument("--out", help="folder (default renders/sweeps/<scenario>)")
+    p.add_argument("--out", help="folder (default ./renders/sweeps/<scenario>/)")
     p.set_defaults(func=cmd_sweep)
 
     p = sub.add_parser("bench", help="performance benchmark (JSON)")
-    p.add_argument("--out", help="also write the JSON here")
-    p.add_argument("--repeats", type=int, default=3)
+    p.add_argument("-o", "--out", help="also write the JSON here")
+    p.add_argument("--repeats", type=int, default=3, help="repeats per measurement (the median is reported)")
     p.add_argument("--quick", action="store_true", help="short runs (smoke test)")
     p.set_defaults(func=cmd_bench)
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="multilift", description="Cooperative multi-helicopter slung-load transport in MuJoCo.")
+    p = argparse.ArgumentParser(
+        prog="multilift",
+        description="Cooperative multi-helicopter slung-load transport in MuJoCo. `multilift COMMAND --help` tells more.",
+        epilog=(
+            "examples:\n  multilift scenarios\n  " + EXAMPLES["run"] + "\n  " + EXAMPLES["sweep"] + "\n"
+            f"outputs go under ./renders/ of the current directory unless --out says otherwise;\n"
+            f"${SCENARIO_PATH_ENV} names your own scenario folders"
+        ),
+        formatter_class=_Help,
+    )
+    p.add_argument("--version", action="version", version=f"multilift_mj {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
 
     r = sub.add_parser("run", help="run a scenario headless and write its run folder")
-    r.add_argument("scenario", help="scenario file, or its name in scenarios/")
-    r.add_argument("--out", help="run folder (default renders/<scenario>/)")
+    r.add_argument("scenario", help=SCENARIO_HELP)
+    r.add_argument("--out", help="run folder (default ./renders/<scenario>/)")
     r.add_argument("--seed", type=int, help="override sim.seed")
     r.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario key (repeatable)")
     r.add_argument("--no-plots", action="store_true", help="skip the plots")
@@ -285,21 +505,33 @@ def build_parser() -> argparse.ArgumentParser:
     r.set_defaults(func=cmd_run)
 
     m = sub.add_parser("model", help="write the scenario's MJCF")
-    m.add_argument("scenario")
+    m.add_argument("scenario", help=SCENARIO_HELP)
     m.add_argument("-o", "--output", help="file (default: stdout)")
-    m.add_argument("--set", action="append", metavar="KEY=VALUE")
+    m.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario key (repeatable)")
     m.set_defaults(func=cmd_model)
 
+    s = sub.add_parser("scenarios", help="list the scenarios (shipped and your own); `scenarios show NAME` prints one in full")
+    ss = s.add_subparsers(dest="action", metavar="{show}")
+    sh = ss.add_parser("show", help="print a scenario's resolved TOML: every key, defaults included (copy it, edit it, run it by path)")
+    sh.add_argument("scenario", help=SCENARIO_HELP)
+    sh.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario key (repeatable)")
+    s.set_defaults(func=cmd_scenarios, action=None)
+
     _register_tools(sub)
+    _finish_help(p)
     return p
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     a = parser.parse_args(argv)
+    from multilift_mj.storage import OutputError
+
     try:
+        _use_scenario_dirs(a)
+        _check_gl(a)
         return int(a.func(a) or 0)
-    except (ConfigError, UsageError) as e:
+    except (ConfigError, UsageError, OutputError) as e:
         print(f"multilift: error: {e}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

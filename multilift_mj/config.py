@@ -18,10 +18,9 @@ from typing import Any
 
 import numpy as np
 
-from multilift_mj.constants import box_inertia
+from multilift_mj import data
+from multilift_mj.constants import GRAVITY, box_inertia
 from multilift_mj.control.allocation.settings import AllocatorSettings
-
-SCENARIO_DIR = Path(__file__).resolve().parents[1] / "scenarios"
 
 
 class ConfigError(ValueError):
@@ -98,6 +97,13 @@ class WindConfig:
     from_deg: float = 0.0
     W20_mps: float = 15.0
     turbulence: bool = True
+    #: A step gust: from `gust_start_s` on, a constant wind of `gust_speed_mps` from
+    #: `gust_from_deg` (meteorological; absent = from_deg) adds to the wind at the
+    #: payload and the helicopters. Absent start (nan) = no gust. The turbulence scales
+    #: keep following the mean wind.
+    gust_speed_mps: float = 0.0
+    gust_from_deg: float = math.nan
+    gust_start_s: float = math.nan
 
 
 @dataclass(frozen=True)
@@ -105,6 +111,15 @@ class NoiseConfig:
     enabled: bool = True
     angle_std_deg: float = 5.0
     thrust_std_N: float = 2668.9
+    #: How long one noise draw is held, s; absent (nan) = one control step. The source
+    #: does not say how often its command noise is drawn. The effect is large: a draw
+    #: held over k steps has the same σ but k times the power at low frequency, which
+    #: the helicopters' filters pass to the cables (a multiple of sim.control_dt_s).
+    hold_s: float = math.nan
+
+    def hold_steps(self, control_dt_s: float) -> int:
+        """Control steps per noise draw (1 when `hold_s` is absent)."""
+        return 1 if math.isnan(self.hold_s) else max(1, int(round(self.hold_s / control_dt_s)))
 
 
 @dataclass(frozen=True)
@@ -197,6 +212,9 @@ class StabilityConfig:
     max_att_err_deg: float = 45.0
     #: Tension loss counts only after this time (SPEC §5: after the first second).
     tension_loss_after_s: float = 1.0
+    #: The source study's strict reading: a cable going slack (after
+    #: tension_loss_after_s) is a loss of stability, code 1, not 0.5.
+    slack_is_loss: bool = False
 
 
 @dataclass(frozen=True)
@@ -261,7 +279,10 @@ def _coerce(where: str, key: str, value: Any, typ: Any) -> Any:
     if typ is float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise bad
-        return float(value)
+        try:
+            return float(value)
+        except OverflowError:  # an int beyond any float
+            raise ConfigError(f"{where}: {key} = {value!r}: must be finite") from None
     if typ is str:
         if not isinstance(value, str):
             raise bad
@@ -271,7 +292,10 @@ def _coerce(where: str, key: str, value: Any, typ: Any) -> Any:
             isinstance(v, bool) or not isinstance(v, (int, float)) for v in value
         ):
             raise ConfigError(f"{where}: {key} = {value!r}: expected a list of numbers")
-        return tuple(float(v) for v in value)
+        try:
+            return tuple(float(v) for v in value)
+        except OverflowError:
+            raise ConfigError(f"{where}: {key} = {value!r}: must be finite numbers") from None
     if typ is dict or origin is dict:
         if not isinstance(value, dict):
             raise ConfigError(f"{where}: {key} = {value!r}: expected a table")
@@ -305,10 +329,100 @@ def _check(cond: bool, where: str, key: str, value: Any, why: str) -> None:
         raise ConfigError(f"{where}: {key} = {value!r}: {why}")
 
 
+#: Integers are stored as int64 (seeds, counts).
+_INT_MAX = 2**63 - 1
+#: Finest physics step: at most a million physics steps per simulated second.
+MIN_PHYSICS_DT_S = 1e-6
+#: Coarsest control step, s (the helicopter loop runs at 2 rad/s).
+MAX_CONTROL_DT_S = 1.0
+#: Memory the recorder may allocate for the time series, bytes.
+MAX_RECORD_BYTES = 2 * 2**30
+#: Wind (mean and W20) beyond any flight: a category-5 hurricane is ~70 m/s.
+MAX_WIND_MPS = 100.0
+#: Positions, distances and altitudes, m (beyond this float round-off eats the cm).
+MAX_DISTANCE_M = 1e6
+
+
+def _check_numbers(sc: Scenario) -> None:
+    """Every number finite, every integer within int64. NaN stands for "absent" only in
+    the float keys whose default is NaN (cable.damping_ns_per_m, noise.hold_s)."""
+    w = sc.source
+    for sec in _SECTIONS:
+        body = getattr(sc, sec)
+        for f in dataclasses.fields(body):
+            v, key = getattr(body, f.name), f"{sec}.{f.name}"
+            if isinstance(v, bool):
+                continue
+            if isinstance(v, float):
+                absent_ok = isinstance(f.default, float) and math.isnan(f.default)
+                _check(math.isfinite(v) or (absent_ok and math.isnan(v)), w, key, v, "must be finite" + (" (or absent)" if absent_ok else ""))
+            elif isinstance(v, int):
+                _check(-_INT_MAX <= v <= _INT_MAX, w, key, v, "out of range (64-bit integer)")
+            elif isinstance(v, tuple):
+                _check(all(math.isfinite(x) for x in v), w, key, list(v), "must be finite numbers")
+
+
+def max_helicopters(cable_length_m: float, min_separation_m: float, attachment_radius_m: float = 1.85) -> int:
+    """The most helicopters that can ever be `min_separation_m` apart on taut cables.
+
+    Each helicopter sits on a sphere of radius ≤ R = L0 + |g| around the payload CG
+    (|g| ≤ 1.85 m: the CONEX half-diagonal). Points on a sphere with chords ≥ d are the
+    centres of disjoint spherical caps of angular radius θ/2, sin(θ/2) = d/2R; the caps'
+    area bounds their count: N ≤ 2 / (1 − cos(θ/2)). (An upper bound: the allocator's
+    tension and angle limits make the real limit lower.)
+    """
+    if min_separation_m <= 0:
+        return 1 << 30
+    r = cable_length_m + attachment_radius_m
+    s = min_separation_m / (2.0 * r)
+    if s >= 1.0:
+        return 1
+    return int(2.0 / (1.0 - math.sqrt(1.0 - s * s)) + 1e-9)
+
+
+def _check_ranges(sc: Scenario) -> None:
+    """Upper bounds where a value makes a run meaningless or never end, and the keys the
+    per-section checks of `validate` leave open."""
+    w, s = sc.source, sc.sim
+    name = sc.scenario.name
+    _check(bool(name) and name not in (".", "..") and not any(c in name for c in "/\\\0") and name == name.strip(), w, "scenario.name", name,
+           "must be a plain name (it names the output folder: no '/', not empty, '.' or '..')")  # fmt: skip
+    _check(s.physics_dt_s >= MIN_PHYSICS_DT_S, w, "sim.physics_dt_s", s.physics_dt_s,
+           f"must be >= {MIN_PHYSICS_DT_S:g} s (at most a million physics steps per simulated second)")  # fmt: skip
+    _check(s.control_dt_s <= MAX_CONTROL_DT_S, w, "sim.control_dt_s", s.control_dt_s, f"must be <= {MAX_CONTROL_DT_S:g} s")
+    _check(s.duration_s >= s.control_dt_s, w, "sim.duration_s", s.duration_s, f"must be >= sim.control_dt_s = {s.control_dt_s} (one control step)")
+    n = sc.helicopters.count
+    samples = s.duration_s / s.control_dt_s / max(s.record_every, 1) + 2
+    gib = samples * (40 + 20 * n) * 8 / 2**30
+    _check(gib <= MAX_RECORD_BYTES / 2**30, w, "sim.duration_s", s.duration_s,
+           f"would record {samples:.3g} samples (~{gib:.3g} GiB); raise sim.record_every or shorten the run")  # fmt: skip
+    k, c = sc.control, sc.cable
+    n_max = max_helicopters(c.length_m, k.min_separation_m)
+    _check(n <= n_max, w, "helicopters.count", n,
+           f"no {n} helicopters can ever be control.min_separation_m = {k.min_separation_m:g} m apart on {c.length_m:g} m cables (at most {n_max})")  # fmt: skip
+    weight = sc.payload.mass_kg * GRAVITY
+    _check(weight < n * k.tension_max_N, w, "payload.mass_kg", sc.payload.mass_kg,
+           f"weighs more than {n} cables can carry ({n} × control.tension_max_N = {n * k.tension_max_N:.0f} N)")  # fmt: skip
+    wd = sc.wind
+    _check(-360.0 <= wd.from_deg <= 360.0, w, "wind.from_deg", wd.from_deg, "must be in [-360, 360] degrees")
+    for key in ("speed_mps", "W20_mps"):
+        _check(getattr(wd, key) <= MAX_WIND_MPS, w, f"wind.{key}", getattr(wd, key), f"must be <= {MAX_WIND_MPS:g} m/s")
+    _check(sc.noise.angle_std_deg <= 90.0, w, "noise.angle_std_deg", sc.noise.angle_std_deg, "must be <= 90 degrees")
+    t = sc.trajectory
+    _check(all(abs(x) <= MAX_DISTANCE_M for x in t.start_ned_m), w, "trajectory.start_ned_m", list(t.start_ned_m), f"must be within ±{MAX_DISTANCE_M:g} m")
+    for key in ("altitude_m", "distance_north_m"):
+        _check(getattr(t, key) <= MAX_DISTANCE_M, w, f"trajectory.{key}", getattr(t, key), f"must be <= {MAX_DISTANCE_M:g} m")
+    for key in ("yaw_deg", "final_yaw_deg"):
+        _check(-360.0 <= getattr(t, key) <= 360.0, w, f"trajectory.{key}", getattr(t, key), "must be in [-360, 360] degrees")
+    _check(sc.stability.tension_loss_after_s >= 0, w, "stability.tension_loss_after_s", sc.stability.tension_loss_after_s, "must be >= 0")
+    _check(c.length_m <= 10_000.0, w, "cable.length_m", c.length_m, "must be <= 10000 m")
+
+
 def validate(sc: Scenario) -> None:
     """Physical and numerical sanity of a scenario (SPEC §11)."""
     w = sc.source
     s = sc.sim
+    _check_numbers(sc)
     _check(s.duration_s > 0, w, "sim.duration_s", s.duration_s, "must be > 0")
     _check(s.physics_dt_s > 0, w, "sim.physics_dt_s", s.physics_dt_s, "must be > 0")
     _check(s.physics_dt_s <= 0.02, w, "sim.physics_dt_s", s.physics_dt_s, "must be <= 0.02 s for the cable modes")
@@ -338,8 +452,17 @@ def validate(sc: Scenario) -> None:
     wd = sc.wind
     _check(wd.speed_mps >= 0, w, "wind.speed_mps", wd.speed_mps, "must be >= 0")
     _check(wd.W20_mps >= 0, w, "wind.W20_mps", wd.W20_mps, "must be >= 0")
+    _check(math.isfinite(wd.gust_speed_mps) and 0 <= wd.gust_speed_mps <= 100, w, "wind.gust_speed_mps", wd.gust_speed_mps, "must be in [0, 100] m/s")
+    _check(math.isnan(wd.gust_from_deg) or -360 <= wd.gust_from_deg <= 360, w, "wind.gust_from_deg", wd.gust_from_deg, "must be in [-360, 360] degrees")
+    _check(math.isnan(wd.gust_start_s) or 0 <= wd.gust_start_s <= s.duration_s, w, "wind.gust_start_s", wd.gust_start_s,
+           f"must be in [0, sim.duration_s = {s.duration_s:g}] s")  # fmt: skip
     _check(sc.noise.angle_std_deg >= 0, w, "noise.angle_std_deg", sc.noise.angle_std_deg, "must be >= 0")
     _check(sc.noise.thrust_std_N >= 0, w, "noise.thrust_std_N", sc.noise.thrust_std_N, "must be >= 0")
+    hold = sc.noise.hold_s
+    if not math.isnan(hold):
+        k_hold = hold / s.control_dt_s
+        _check(math.isfinite(hold) and k_hold >= 1 - 1e-9 and abs(k_hold - round(k_hold)) < 1e-6, w, "noise.hold_s", hold,
+               f"must be a positive multiple of sim.control_dt_s = {s.control_dt_s}")  # fmt: skip
     if sc.aero.table:
         _check(Path(sc.aero.table).is_file(), w, "aero.table", sc.aero.table, "file not found")
     t = sc.trajectory
@@ -365,6 +488,7 @@ def validate(sc: Scenario) -> None:
     st = sc.stability
     _check(st.max_pos_err_m > 0, w, "stability.max_pos_err_m", st.max_pos_err_m, "must be > 0")
     _check(st.max_att_err_deg > 0, w, "stability.max_att_err_deg", st.max_att_err_deg, "must be > 0")
+    _check_ranges(sc)
     sw = sc.sweep
     _check(sw.seeds >= 1, w, "sweep.seeds", sw.seeds, "must be >= 1")
     for key, values in sw.grid.items():
@@ -375,25 +499,30 @@ def validate(sc: Scenario) -> None:
 
 
 def resolve_path(name: str | Path) -> Path:
-    """A scenario by path, or by file name (with or without .toml) in scenarios/."""
-    p = Path(name)
-    if p.is_file():
-        return p
-    for cand in (SCENARIO_DIR / p.name, SCENARIO_DIR / f"{p.name}.toml"):
-        if cand.is_file():
-            return cand
-    known = ", ".join(sorted(x.stem for x in SCENARIO_DIR.glob("*.toml")))
-    raise ConfigError(f"{name}: scenario not found (known: {known})")
+    """A scenario by path, or by file name (with or without .toml) in a scenario folder
+    (the user's, then the shipped one: `multilift_mj.data`)."""
+    path = data.find_scenario(name)
+    if path is None:
+        raise ConfigError(f"{name}: scenario not found (known: {', '.join(data.known_scenarios())}; `multilift scenarios` lists them)")
+    return path
 
 
 def load_scenario(name: str | Path, overrides: dict[str, Any] | None = None) -> Scenario:
     path = resolve_path(name)
     try:
-        raw = tomllib.loads(path.read_text())
+        raw = tomllib.loads(path.read_text(encoding="utf-8"))
     except tomllib.TOMLDecodeError as e:
         raise ConfigError(f"{path}: invalid TOML: {e}") from None
+    except (OSError, UnicodeDecodeError) as e:
+        raise ConfigError(f"{path}: cannot read: {type(e).__name__}: {e}") from None
     sc = _build(raw, str(path))
     return apply_overrides(sc, overrides or {}) if overrides else sc
+
+
+def scenario_from_dict(raw: dict[str, Any], source: str = "<dict>") -> Scenario:
+    """A scenario from its sections as a plain dict (`sc_to_raw`, or parsed TOML),
+    validated as a file would be; `source` names it in messages."""
+    return _build(raw, source)
 
 
 def parse_override(text: str) -> tuple[str, Any]:

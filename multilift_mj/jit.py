@@ -35,8 +35,9 @@ def _source_hash() -> str:
 
 def _cache_dir() -> Path:
     """<base>/numba-<source hash>; base = $NUMBA_CACHE_DIR, else the package's __pycache__
-    if writable, else ~/.cache/multilift_mj. Other numba-* directories there, untouched for
-    an hour, are removed."""
+    if writable, else $XDG_CACHE_HOME/multilift_mj (~/.cache/multilift_mj) — an installation
+    in a read-only site-packages. Other numba-* directories there, untouched for an hour,
+    are removed."""
     env = os.environ.get("NUMBA_CACHE_DIR")
     base = Path(env) if env else _PACKAGE / "__pycache__"
     try:
@@ -44,7 +45,7 @@ def _cache_dir() -> Path:
         if not os.access(base, os.W_OK):
             raise PermissionError(base)
     except OSError:
-        base = Path.home() / ".cache" / "multilift_mj"
+        base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "multilift_mj"
         base.mkdir(parents=True, exist_ok=True)
     current = base / f"numba-{_source_hash()}"
     now = time.time()

@@ -135,7 +135,10 @@ def select_gl_backend() -> str:
     for backend in candidates:
         why = _probe_backend(backend)
         if why is None:
-            _install_backend(backend)
+            try:
+                _install_backend(backend)
+            except RenderError as err:  # e.g. MUJOCO_GL=egl without its driver, OSMesa works
+                raise RenderError("; ".join([*failures, str(err)])) from None
             return backend
         pkg = GL_PACKAGES.get(backend)
         failures.append(f"{backend.upper()} failed ({why}" + (f"; needs {pkg})" if pkg else ")"))

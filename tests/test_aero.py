@@ -35,7 +35,8 @@ def aero() -> ContainerAero:
 
 
 def test_default_table_location() -> None:
-    assert DEFAULT_TABLE == Path(__file__).resolve().parents[1] / "models" / "aero" / "conex_coefficients.csv"
+    """Package data (it ships in the wheel), found through importlib.resources."""
+    assert DEFAULT_TABLE == Path(__file__).resolve().parents[1] / "multilift_mj" / "data" / "aero" / "conex_coefficients.csv"
     assert DEFAULT_TABLE.is_file()
 
 
@@ -83,7 +84,7 @@ def _grid_lookup(aero: ContainerAero):
     return at
 
 
-# parity of (CX, CY, CZ, Cl, Cm, Cn) under each reflection of the box (see models/aero/README.md)
+# parity of (CX, CY, CZ, Cl, Cm, Cn) under each reflection of the box (see multilift_mj/data/aero/README.md)
 SYMMETRIES = {
     "v -> -v (beta -> -beta)": (lambda a, b: (a, -b), np.array([1, -1, 1, -1, 1, -1])),
     "w -> -w (alpha -> -alpha)": (lambda a, b: (-a, b), np.array([1, 1, -1, -1, -1, 1])),

@@ -7,6 +7,7 @@ import sys
 import time
 
 import numpy as np
+import pytest
 
 from multilift_mj.run.recorder import TIMESERIES_KEYS
 
@@ -29,7 +30,9 @@ def test_run_writes_the_contract_files(tmp_path):
     assert not list(out.glob(".*.tmp"))
 
 
-def test_ctrl_c_keeps_the_run_so_far(tmp_path):
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_ctrl_c_keeps_the_run_so_far(tmp_path, signum):
+    """Ctrl-C, and SIGTERM the same way (a batch system's stop)."""
     out = tmp_path / "run"
     proc = subprocess.Popen(
         [sys.executable, "-m", "multilift_mj", "run", "hover_mc_cable_angle", "--out", str(out), "--set", "sim.duration_s=36000", "--set", "sim.record_every=50", "--no-plots"],
@@ -38,7 +41,7 @@ def test_ctrl_c_keeps_the_run_so_far(tmp_path):
         text=True,
     )
     time.sleep(10.0)  # imports, numba cache load or compile, then some simulated seconds
-    proc.send_signal(signal.SIGINT)
+    proc.send_signal(signum)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err
     assert "Traceback" not in err

@@ -103,8 +103,9 @@ def test_active_constraints_go_through_proxsuite(monkeypatch):
         {"control.heli_lead_tau_s": 0.0, "control.formation_rate_tau_s": 0.0, "control.rate_filter_tau_s": 0.0},
         {"noise.enabled": False, "aero.enabled": False, "wind.turbulence": False, "wind.speed_mps": 0.0},
         {"helicopters.wind_on_drag": True, "helicopters.count": 3},
+        {"wind.gust_speed_mps": 8.0, "wind.gust_from_deg": 90.0, "wind.gust_start_s": 3.0, "noise.hold_s": 0.1},
     ],
-    ids=["measured-frame", "no-filters", "calm", "gusty-drag-N3"],
+    ids=["measured-frame", "no-filters", "calm", "gusty-drag-N3", "step-gust-held-noise"],
 )
 def test_options_equal_the_python_loop(overrides):
     sc = load_scenario("hover_mc_cable_angle").replace(**{"sim.duration_s": 8.0, **overrides})

@@ -151,3 +151,83 @@ def test_gains_hold_away_from_the_tuning_point(overrides):
     s = Simulation(sc).run().summary
     assert s["stability_code"] == 0.0, s["stability_reason"]
     assert s["max_pos_err_m"] < 0.5 and s["max_att_err_deg"] < 3.0
+
+
+def test_noise_hold_holds_each_draw_for_its_steps():
+    """noise.hold_s = 3 control steps: the command noise changes every third step only,
+    with the same draws (in order) as the unheld run's first steps; the default (one
+    control step) is the unheld sequence itself."""
+    import numpy as np
+
+    from multilift_mj.config import load_scenario
+    from multilift_mj.run.step import NormalBlocks, add_command_noise
+
+    rng_a, rng_b = np.random.default_rng(5), np.random.default_rng(5)
+    held, plain = NormalBlocks(rng_a, 8, hold_steps=3), NormalBlocks(rng_b, 8)
+    std = np.array([1.0, 2.0, 3.0, 4.0])
+    rows_h, rows_p = [], []
+    for _ in range(9):
+        for blocks, rows in ((held, rows_h), (plain, rows_p)):
+            cmds = np.zeros((2, 4))
+            blocks.ensure()
+            add_command_noise(cmds, blocks.kernel_state(), std)
+            rows.append(cmds.copy())
+    for k in range(9):
+        np.testing.assert_array_equal(rows_h[k], rows_p[k // 3])
+    assert not np.array_equal(rows_p[0], rows_p[1])
+    sc = load_scenario("hover_mc_cable_angle")
+    assert sc.noise.hold_steps(sc.sim.control_dt_s) == 1
+    assert sc.replace(**{"noise.hold_s": 0.1}).noise.hold_steps(0.02) == 5
+
+
+def test_noise_hold_must_be_a_multiple_of_the_control_step():
+    import pytest
+
+    from multilift_mj.config import ConfigError, load_scenario
+
+    with pytest.raises(ConfigError, match="noise.hold_s"):
+        load_scenario("hover_mc_cable_angle", {"noise.hold_s": 0.03})
+
+
+def test_slack_is_loss_turns_a_slack_cable_into_code_1():
+    """A helicopter kicked down at 15 m/s at t = 2 s: its cable goes slack and the team
+    recovers (code 0.5). With stability.slack_is_loss the same run is code 1."""
+    from multilift_mj.config import load_scenario
+    from multilift_mj.run import Simulation
+
+    def run(sc):
+        sim = Simulation(sc, loop="python")
+        kicked = []
+
+        def progress(t):
+            if t >= 2.0 and not kicked:
+                sim.data.qvel[sim.idx.heli_qvel[0] + 2] = -15.0  # MuJoCo z up: towards the payload
+                kicked.append(t)
+
+        return sim.run(progress).summary
+
+    sc = load_scenario("hover_mc_cable_angle").replace(**{"sim.duration_s": 8.0})
+    soft = run(sc)
+    assert soft["tension_lost"] and soft["stability_code"] == 0.5, soft["stability_reason"]
+    strict = run(sc.replace(**{"stability.slack_is_loss": True}))
+    assert strict["tension_lost"] and strict["stability_code"] == 1.0 and "slack_is_loss" in strict["stability_reason"]
+    assert strict["max_pos_err_m"] == soft["max_pos_err_m"]  # the flag changes the verdict only
+
+
+def test_step_gust_sets_in_at_its_time_and_is_rejected():
+    """step_gust_4heli: calm until 20 s, then 10 m/s from the north (−10, 0, 0) NED at the
+    payload and the helicopters; the payload stays within 0.5 m and is back within its
+    pre-gust error band (+50 %) by the end."""
+    import numpy as np
+
+    from multilift_mj.config import load_scenario
+    from multilift_mj.run import run_scenario
+
+    r = run_scenario(load_scenario("step_gust_4heli", {"sim.duration_s": 90.0}))
+    ts = r.timeseries
+    t, wind = ts["t"], ts["wind"]
+    np.testing.assert_array_equal(wind[t < 20.0 - 1e-9], 0.0)
+    np.testing.assert_allclose(wind[t >= 20.0], np.broadcast_to([-10.0, 0.0, 0.0], wind[t >= 20.0].shape), atol=1e-12)
+    e = np.linalg.norm(ts["payload_pos"] - ts["payload_pos_des"], axis=1)
+    assert r.summary["stability_code"] == 0.0 and e.max() < 0.5
+    assert e[t > 75.0].max() < 1.5 * e[t < 20.0].max() + 0.02

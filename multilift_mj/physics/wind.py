@@ -435,13 +435,16 @@ class WindState(NamedTuple):
     W20: float
     floor: float
     last: np.ndarray  # (3,) the last payload sample, updated in place
+    gust: np.ndarray  # (3,) NED step gust, from gust_start_s on
+    gust_start_s: float  # inf: no gust
 
 
 @njit
-def wind_step(ws, dt, pos, vel, heli_out):
-    """One control step's wind: returns the payload's (3,) NED (a copy) and writes the
-    helicopters' (N, 3) into heli_out (as `WindModel.sample` and `helicopter_wind_ned`).
-    The Dryden noise block must hold one step's numbers (`DrydenTurbulence.ensure_noise`)."""
+def wind_step(ws, t, dt, pos, vel, heli_out):
+    """The wind of the control step at time t: returns the payload's (3,) NED (a copy)
+    and writes the helicopters' (N, 3) into heli_out (as `WindModel.sample` and
+    `helicopter_wind_ned`, plus the step gust once t ≥ gust_start_s). The Dryden noise
+    block must hold one step's numbers (`DrydenTurbulence.ensure_noise`)."""
     if ws.turbulence:
         _wind_sample(ws.mean, ws.fallback, ws.dryden_state, ws.dryden_noise, dt, pos, vel, ws.W20, ws.floor, ws.last)
         wind = ws.last.copy()
@@ -451,6 +454,11 @@ def wind_step(ws, dt, pos, vel, heli_out):
     for i in range(heli_out.shape[0]):
         for j in range(3):
             heli_out[i, j] = src[j]
+    if t >= ws.gust_start_s:
+        for j in range(3):
+            wind[j] += ws.gust[j]
+            for i in range(heli_out.shape[0]):
+                heli_out[i, j] += ws.gust[j]
     return wind
 
 
@@ -503,6 +511,8 @@ class WindModel:
         hn = math.hypot(hx, hy)
         self._fallback = np.array((hx / hn, hy / hn) if hn > _DIRECTION_EPS_MPS else (1.0, 0.0))
         self._last = self.mean_ned.copy()  # updated in place
+        self.gust_ned = np.zeros(3)
+        self.gust_start_s = math.inf  # no gust (`set_gust`)
 
     def sample(self, dt: float, payload_pos_ned: np.ndarray, payload_vel_ned: np.ndarray) -> np.ndarray:
         """Advance the turbulence by dt and return the wind at the payload.
@@ -530,14 +540,20 @@ class WindModel:
         """The arrays the compiled loop advances in place."""
         gen = self.dryden
         return WindState(self.turbulence, self.apply_to_helicopters, self.mean_ned, self._fallback, gen.state, gen.noise,
-                         float(gen.W20_mps), float(gen.airspeed_floor_mps), self._last)  # fmt: skip
+                         float(gen.W20_mps), float(gen.airspeed_floor_mps), self._last, self.gust_ned,
+                         self.gust_start_s)  # fmt: skip
 
-    def step(self, dt: float, payload_pos_ned: np.ndarray, payload_vel_ned: np.ndarray, heli_out: np.ndarray) -> np.ndarray:
-        """`wind_step` from Python (after `reset`): the payload's wind (3,) NED, and the
-        helicopters' into heli_out (N, 3)."""
+    def set_gust(self, speed_mps: float, from_deg: float, start_s: float) -> None:
+        """A step gust of `speed_mps` from `from_deg` (meteorological) from `start_s` on."""
+        self.gust_ned = mean_wind_ned(float(speed_mps), float(from_deg))
+        self.gust_start_s = float(start_s)
+
+    def step(self, t: float, dt: float, payload_pos_ned: np.ndarray, payload_vel_ned: np.ndarray, heli_out: np.ndarray) -> np.ndarray:
+        """`wind_step` from Python (after `reset`): the payload's wind (3,) NED at time t,
+        and the helicopters' into heli_out (N, 3)."""
         if self.turbulence:
             self.dryden.ensure_noise()
-        return wind_step(self.kernel_state(), float(dt), payload_pos_ned, payload_vel_ned, heli_out)
+        return wind_step(self.kernel_state(), float(t), float(dt), payload_pos_ned, payload_vel_ned, heli_out)
 
     def reset(self, payload_pos_ned: np.ndarray, payload_vel_ned: np.ndarray) -> np.ndarray:
         """Stationary start of the turbulence; returns the initial wind (3,) NED, m/s."""

@@ -34,7 +34,10 @@ def make_aero(sc: Scenario) -> ContainerAero | None:
 
 def make_wind(sc: Scenario, seed: int) -> WindModel:
     w = sc.wind
-    return WindModel(speed_mps=w.speed_mps, from_deg=w.from_deg, W20_mps=w.W20_mps, turbulence=w.turbulence, seed=seed, apply_to_helicopters=sc.helicopters.wind_on_drag)
+    model = WindModel(speed_mps=w.speed_mps, from_deg=w.from_deg, W20_mps=w.W20_mps, turbulence=w.turbulence, seed=seed, apply_to_helicopters=sc.helicopters.wind_on_drag)
+    if not math.isnan(w.gust_start_s):
+        model.set_gust(w.gust_speed_mps, w.from_deg if math.isnan(w.gust_from_deg) else w.gust_from_deg, w.gust_start_s)
+    return model
 
 
 def allocator_settings(sc: Scenario) -> AllocatorSettings:

@@ -201,7 +201,7 @@ def _run_steps(p, scr, istate):  # pragma: no cover - compiled
         mj_step1(mj.m_ptr, mj.d_ptr)
         t = _mj_time(mj)  # MuJoCo may have reset the data, time included
         pos, vel, R, euler, omega, hpos, hvel = frames.observe_mj(mj.qpos, mj.qvel, mj.payload_qpos, mj.payload_qvel, mj.heli_q, mj.heli_v)
-        wind = wind_step(p.wind, mj.dt, pos, vel, s.heli_wind)
+        wind = wind_step(p.wind, t, mj.dt, pos, vel, s.heli_wind)
         st.set_hook_wind(wind, s.heli_wind, hk.wind_p, hk.wind_h)
         hook_kernel(hk)
         tension = hk.out_tension.copy()
@@ -231,7 +231,7 @@ def _run_steps(p, scr, istate):  # pragma: no cover - compiled
                                                       R_frame, pos, vel, omega, acc_cmd, wdot_cmd, rate, racc)  # fmt: skip
         st.hold_heading(des[1], s.heading)
         v_air = hvel - s.heli_wind
-        f_ff = st.cable_feedforward(s.measured_feedforward, s.has_cmd_force, tension, dir_ned, s.cmd_force)
+        f_ff = st.cable_feedforward(s.measured_feedforward, s.has_cmd_force, st.cable_forces_ned(tension, dir_ned), s.cmd_force)
         st.store_commanded_forces(forces, R_frame, s.cmd_force, s.has_cmd_force)
         phi, theta, thrust = invert_commands(p.heli, ref_p, ref_v, ref_a, hpos, hvel, f_ff, v_air, s.heading)
         cmds = st.pack_commands(s.heading, theta, phi, thrust)

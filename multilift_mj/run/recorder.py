@@ -185,6 +185,8 @@ class Recorder:
         self.tension_lost = bool(np.any(self.min_tension <= 0.0))
         if diverged:
             code, reason = 1.0, status.value
+        elif self.tension_lost and sim.sc.stability.slack_is_loss:
+            code, reason = 1.0, f"a cable went slack after {self.t_loss:g} s (stability.slack_is_loss)"
         elif self.tension_lost:
             code, reason = 0.5, f"a cable went slack after {self.t_loss:g} s"
         else:
@@ -194,6 +196,8 @@ class Recorder:
         fin = lambda x: float(x) if np.isfinite(x) else None  # noqa: E731
         sim_time = float(ts["t"][-1]) if K else 0.0
         min_t = self.min_tension
+        min_sep = float(np.nanmin(sep)) if np.isfinite(sep).any() else math.nan
+        required_sep = float(sim.sc.control.min_separation_m)
         summary = {
             "scenario": sim.sc.scenario.name,
             "seed": sim.seed,
@@ -214,7 +218,12 @@ class Recorder:
             "max_tension_N": fin(self.max_tension.max()),
             "min_tension_N": fin(min_t.min()) if np.isfinite(min_t).all() else fin(np.nanmin(ts["tension"])),
             "max_tension_per_cable_N": [fin(x) for x in self.max_tension],
-            "min_separation_m": fin(np.nanmin(sep)),
+            "min_separation_m": fin(min_sep),
+            # The allocator's separation rows hold the *predicted* formation; a run whose
+            # helicopters came closer than control.min_separation_m (0 = not enforced) is
+            # flagged here, whatever its stability_code says.
+            "separation_required_m": required_sep,
+            "separation_violated": bool(required_sep > 0 and min_sep < required_sep),
             "allocation_fallback_steps": int(fallback_steps),
             "config": sim.sc.to_dict(),
         }

@@ -105,7 +105,7 @@ class Simulation:
         self.aero = make_aero(sc)
         self.wind = make_wind(sc, int(wind_ss.generate_state(1)[0]))
         self.noise_rng = np.random.default_rng(noise_ss)
-        self.cmd_noise = NormalBlocks(self.noise_rng, 4 * self.n)
+        self.cmd_noise = NormalBlocks(self.noise_rng, 4 * self.n, hold_steps=sc.noise.hold_steps(self.dt_c))
         self.payload_ctrl = PayloadController(self.mass, self.J, sc.control, self.dt_c)
         self.allocator = CableForceAllocator(self.g, allocator_settings(sc))
         self.heli_ctrl = HelicopterController(self.n, sc.control, dt=self.dt_c)
@@ -148,7 +148,7 @@ class Simulation:
     def observation(self, t, pos, vel, R, euler, omega, heli_pos, heli_vel) -> Observation:
         tension = self.hook.tension.copy()
         return Observation(t=t, payload=PayloadState(pos=pos, vel=vel, R=R, euler=euler, omega=omega), heli_pos=heli_pos,
-                           heli_vel=heli_vel, tension=tension, cable_force_ned=tension[:, None] * self.hook.direction_ned)  # fmt: skip
+                           heli_vel=heli_vel, tension=tension, cable_force_ned=st.cable_forces_ned(tension, self.hook.direction_ned))  # fmt: skip
 
     # --- one control step ----------------------------------------------------
     # The compiled loop (run/compiled.py) performs exactly these calls in this order.
@@ -198,7 +198,7 @@ class Simulation:
                                                       des.euler_acc, R_frame, p.pos, p.vel, p.omega, cmd.acc_ned, cmd.omega_dot_body, rate, racc)  # fmt: skip
         st.hold_heading(des.vel, self.heading)
         v_air = obs.heli_vel - self.hook_wind_heli_ned
-        f_ff = st.cable_feedforward(self.measured_feedforward, self.has_cmd_force, obs.tension, self.hook.direction_ned, self.cmd_force_ned)
+        f_ff = st.cable_feedforward(self.measured_feedforward, self.has_cmd_force, obs.cable_force_ned, self.cmd_force_ned)
         st.store_commanded_forces(res.forces_body, R_frame, self.cmd_force_ned, self.has_cmd_force)
         hc = self.heli_ctrl.update(ref_p, ref_v, ref_a, obs.heli_pos, obs.heli_vel, f_ff, v_air, self.heading)
         cmds = st.pack_commands(hc.psi, hc.theta, hc.phi, hc.thrust)
@@ -221,7 +221,7 @@ class Simulation:
         """After mj_step1: the wind for this control step, the force hook, the
         observation (the dm_control environment steps through here too)."""
         state = self.observe_state()
-        wind = self.wind.step(self.dt_c, state[0], state[1], self.hook_wind_heli_ned)
+        wind = self.wind.step(self.data.time, self.dt_c, state[0], state[1], self.hook_wind_heli_ned)
         st.set_hook_wind(wind, self.hook_wind_heli_ned, self.hook.wind_payload_mj, self.hook.wind_heli_mj)
         self.hook(self.model, self.data)
         return self.observe(state), wind

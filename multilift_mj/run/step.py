@@ -68,10 +68,14 @@ class Observation:
 
 
 class NoiseState(NamedTuple):
-    """Pre-drawn standard normals (`buf`) and the next index (`pos[0]`)."""
+    """Pre-drawn standard normals (`buf`) and the next index (`pos[0]`); the draw held
+    over `hold` control steps (`held`, steps since it was drawn `age[0]`)."""
 
     buf: np.ndarray
     pos: np.ndarray
+    held: np.ndarray
+    age: np.ndarray
+    hold: int
 
 
 class NormalBlocks:
@@ -79,14 +83,17 @@ class NormalBlocks:
     numbers: the same sequence as one draw per step, in an array the compiled loop
     reads too (`kernel_state`)."""
 
-    def __init__(self, rng: np.random.Generator, per_step: int, block_steps: int = 1024) -> None:
+    def __init__(self, rng: np.random.Generator, per_step: int, block_steps: int = 1024, hold_steps: int = 1) -> None:
         self.rng = rng
         self.per_step = int(per_step)
         self.buf = np.empty(self.per_step * block_steps)
         self.pos = np.array([self.buf.size], dtype=np.int64)  # empty: the first use draws
+        self.held = np.zeros(self.per_step)
+        self.age = np.zeros(1, dtype=np.int64)  # 0: the next use draws
+        self.hold = int(hold_steps)
 
     def kernel_state(self) -> NoiseState:
-        return NoiseState(self.buf, self.pos)
+        return NoiseState(self.buf, self.pos, self.held, self.age, self.hold)
 
     def needs_refill(self) -> bool:
         return bool(noise_needs_refill(self.kernel_state(), self.per_step))
@@ -197,16 +204,22 @@ def hold_heading(des_vel, heading):
 
 
 @njit
-def cable_feedforward(measured, has_cmd_force, tension, direction_ned, cmd_force):
-    """The cable force each helicopter feeds forward (N, 3) NED: measured, or the
-    previous step's command (the first step: measured)."""
+def cable_forces_ned(tension, direction_ned):
+    """Measured force of each cable on the payload (N, 3) NED: T_i u_i (`Observation.cable_force_ned`)."""
     n = tension.shape[0]
+    f = np.empty((n, 3))
+    for i in range(n):
+        for j in range(3):
+            f[i, j] = tension[i] * direction_ned[i, j]
+    return f
+
+
+@njit
+def cable_feedforward(measured, has_cmd_force, cable_force_ned, cmd_force):
+    """The cable force each helicopter feeds forward (N, 3) NED: the observed one, or
+    the previous step's command (the first step: observed)."""
     if measured or not has_cmd_force[0]:
-        f = np.empty((n, 3))
-        for i in range(n):
-            for j in range(3):
-                f[i, j] = tension[i] * direction_ned[i, j]
-        return f
+        return cable_force_ned.copy()
     return cmd_force.copy()
 
 
@@ -231,14 +244,19 @@ def pack_commands(psi, theta, phi, thrust):
 
 @njit
 def add_command_noise(cmds, noise, std):
-    """Held command noise (SPEC §2.3): one step's normals × (σ_ψ, σ_θ, σ_φ, σ_T), in place.
-    The block must hold one step's numbers (`NormalBlocks.ensure`)."""
+    """Held command noise (SPEC §2.3): normals × (σ_ψ, σ_θ, σ_φ, σ_T), in place; a new
+    draw every `noise.hold` control steps (`noise.hold_s`), held in between. The block
+    must hold one step's numbers (`NormalBlocks.ensure`)."""
     n = cmds.shape[0]
-    k0 = noise.pos[0]
+    if noise.age[0] == 0:
+        k0 = noise.pos[0]
+        for k in range(4 * n):
+            noise.held[k] = noise.buf[k0 + k]
+        noise.pos[0] = k0 + 4 * n
+    noise.age[0] = (noise.age[0] + 1) % noise.hold
     for i in range(n):
         for j in range(4):
-            cmds[i, j] = cmds[i, j] + noise.buf[k0 + 4 * i + j] * std[j]
-    noise.pos[0] = k0 + 4 * n
+            cmds[i, j] = cmds[i, j] + noise.held[4 * i + j] * std[j]
 
 
 @njit

@@ -6,7 +6,7 @@ Run ``c{cell:03d}_r{rep:02d}`` gets the seed
 ``SeedSequence([scenario seed, cell, replicate]).generate_state(1)[0]``, so its
 numbers depend on neither the worker count nor the order the runs finish in.
 
-Output folder (default ``renders/sweeps/<scenario>/``)::
+Output folder (default ``renders/sweeps/<scenario>/`` under the current directory)::
 
     sweep.json               manifest: scenario, grid, seeds, overrides, counts, wall time
     runs/<run_id>.json       one small record per run: swept values, seed, status
@@ -26,7 +26,6 @@ Modules:
 
 from multilift_mj.sweep.execute import (
     DEFAULT_SWEEP_ROOT,
-    REPO_ROOT,
     SweepResult,
     read_records,
     run_one,
@@ -42,6 +41,7 @@ from multilift_mj.sweep.plan import (
     parse_grid_arg,
     plan_sweep,
     run_id,
+    task_scenario,
 )
 from multilift_mj.sweep.report import (
     METRICS,
@@ -61,7 +61,6 @@ __all__ = [
     "DEFAULT_SWEEP_ROOT",
     "FAIL_ENV",
     "METRICS",
-    "REPO_ROOT",
     "RESULT_COLUMNS",
     "ROW_KEY",
     "SEED_RULE",
@@ -80,6 +79,7 @@ __all__ = [
     "run_one",
     "run_sweep",
     "table_stats",
+    "task_scenario",
     "write_heatmaps",
     "write_results_csv",
 ]

@@ -2,15 +2,17 @@
 
 Who writes what: workers only compute (`run_one` returns the record); the parent
 process writes each run file atomically (temp + os.replace) as its result arrives.
-Workers therefore need no shared filesystem — a Dask cluster only needs
-multilift_mj installed on every worker. results.csv, tables.md and the heat maps
+Each task carries its resolved scenario (a plain dict, and a custom aero table's
+text), not a path, so workers need no shared filesystem and no scenario files — a
+Dask cluster only needs ``pip install 'multilift_mj[dask]'`` on every worker. results.csv, tables.md and the heat maps
 are rebuilt from the run files at the end of every invocation (also after Ctrl-C),
 so a killed sweep loses no recorded run and a resumed one duplicates none.
 
 Executors: local processes (`concurrent.futures.ProcessPoolExecutor`, 'spawn'
 start method, one BLAS/OpenMP thread per worker) by default; Dask distributed
 through `Client.get_executor()` — the same concurrent.futures interface — for
-``scheduler="tcp://host:8786"`` or ``scheduler="local"`` (an in-process
+``scheduler="tcp://host:8786"``, a scheduler file (``dask scheduler
+--scheduler-file FILE``, as batch-queue setups write it) or ``scheduler="local"`` (an in-process
 `distributed.LocalCluster`, for tests and demos). What a worker runs
 (`run_one`, `_worker_init`) lives at this module's import path.
 
@@ -47,13 +49,14 @@ from typing import Any, Iterator
 
 import numpy as np
 
-from multilift_mj import storage
-from multilift_mj.config import ConfigError, load_scenario
-from multilift_mj.sweep.plan import FAIL_ENV, SEED_RULE, RunTask, SweepPlan, _jsonable, plan_sweep
+from multilift_mj import storage, toml_text
+from multilift_mj.sweep import records
+from multilift_mj.config import ConfigError
+from multilift_mj.sweep.plan import FAIL_ENV, SEED_RULE, RunTask, SweepPlan, _jsonable, plan_sweep, task_scenario
 from multilift_mj.sweep.report import build_tables, result_rows, write_heatmaps, write_results_csv
 
-REPO_ROOT = Path(__file__).resolve().parents[2]
-DEFAULT_SWEEP_ROOT = REPO_ROOT / "renders" / "sweeps"
+#: Default output root: renders/sweeps/ under the current directory (never the installation).
+DEFAULT_SWEEP_ROOT = Path("renders") / "sweeps"
 
 #: Exit status of a worker killed by the crash test hook.
 _CRASH_EXIT = 70
@@ -98,6 +101,7 @@ def _base_record(task: RunTask) -> dict[str, Any]:
         "replicate": task.replicate,
         "values": dict(task.values),
         "seed": task.seed,
+        "config_sha256": task.config_sha256,
         "status": "ok",
         "error": "",
     }
@@ -126,7 +130,7 @@ def run_one(task: RunTask) -> dict[str, Any]:
             os._exit(_CRASH_EXIT)  # test hook: a worker that dies without a word
         if task.fail == "raise":
             raise RuntimeError(f"forced failure of {task.run_id} ({FAIL_ENV} test hook)")
-        sc = load_scenario(task.scenario_path, task.overrides)
+        sc = task_scenario(task)
         result = run_scenario(sc, seed=task.seed)
         rec["summary"] = {k: v for k, v in result.summary.items() if k != "config"}
     except Exception as e:  # isolation: one bad run must not stop the sweep
@@ -138,22 +142,9 @@ def run_one(task: RunTask) -> dict[str, Any]:
 # --------------------------------------------------------------------------- results
 
 
-def _run_path(out_dir: Path, rid: str) -> Path:
-    return out_dir / "runs" / f"{rid}.json"
-
-
 def read_records(out_dir: str | Path, plan: SweepPlan) -> dict[str, dict[str, Any]]:
-    """The run files of `plan` found in out_dir, by run id (foreign or unreadable files ignored)."""
-    out: dict[str, dict[str, Any]] = {}
-    for t in plan.tasks:
-        p = _run_path(Path(out_dir), t.run_id)
-        try:
-            rec = json.loads(p.read_text())
-        except (FileNotFoundError, json.JSONDecodeError):
-            continue
-        if rec.get("run_id") == t.run_id and rec.get("seed") == t.seed and rec.get("status") in ("ok", "failed"):
-            out[t.run_id] = rec
-    return out
+    """The complete records of `plan` in out_dir by run id: only those whose identity matches their task (`records`)."""
+    return records.load_records(out_dir, plan)
 
 # --------------------------------------------------------------------------- executors
 
@@ -234,11 +225,14 @@ class _DaskBackend:
             self.client = distributed.Client(self.cluster)
             self.description = f"Dask LocalCluster, {n} worker process{'es' if n != 1 else ''}"
         else:
+            # An existing file is a scheduler file (`dask scheduler --scheduler-file F`);
+            # anything else an address (tcp://host:8786).
+            by_file = os.path.isfile(scheduler)
             try:
-                self.client = distributed.Client(scheduler)
-            except (OSError, TimeoutError, ValueError) as e:
+                self.client = distributed.Client(scheduler_file=scheduler) if by_file else distributed.Client(scheduler)
+            except (OSError, TimeoutError, ValueError, KeyError) as e:
                 raise ConfigError(f"--scheduler {scheduler}: cannot connect to the Dask scheduler ({_error_text(e)})") from None
-            self.description = f"Dask scheduler {scheduler}"
+            self.description = f"Dask scheduler {self.client.scheduler.address if by_file else scheduler}"
         # pure=False: two tasks are never merged by Dask even if their arguments matched.
         self.executor = self.client.get_executor(pure=False)
         self.window = 1 << 30  # the scheduler queues; cancellation on Ctrl-C is cheap
@@ -323,7 +317,7 @@ def _execute(backend: Any, todo: list[RunTask], out_dir: Path, stop: _StopReques
 
     def record(rec: dict[str, Any]) -> None:
         nonlocal n_done, n_failed
-        storage.write_json(_run_path(out_dir, rec["run_id"]), rec)
+        storage.write_json(records.run_path(out_dir, rec["run_id"]), rec)
         n_done += 1
         n_failed += rec["status"] != "ok"
         if bar is not None:
@@ -397,15 +391,10 @@ def _execute(backend: Any, todo: list[RunTask], out_dir: Path, stop: _StopReques
 
 
 def _toml_value(v: Any) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, (int, float)):
-        return repr(v)
-    if isinstance(v, str):
-        return v if re.fullmatch(r"[A-Za-z_][A-Za-z0-9_\-]*", v) and v not in ("true", "false", "inf", "nan") else json.dumps(v)
-    if isinstance(v, (list, tuple)):
-        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
-    return json.dumps(v)
+    """A value as --set/--grid read it: TOML, except that a plain word may stay bare."""
+    if isinstance(v, str) and re.fullmatch(r"[A-Za-z_][A-Za-z0-9_\-]*", v) and v not in ("true", "false", "inf", "nan"):
+        return v
+    return toml_text.value(v)
 
 
 def _resume_command(scenario: str | Path, out_dir: Path, grid: dict | None, seeds: int | None, overrides: dict) -> str:
@@ -419,10 +408,21 @@ def _resume_command(scenario: str | Path, out_dir: Path, grid: dict | None, seed
     return " ".join(shlex.quote(a) for a in args)
 
 
-def _check_resumable(manifest: dict[str, Any], plan: SweepPlan, path: Path) -> None:
+def _check_resumable(manifest: dict[str, Any], plan: SweepPlan, path: Path, scenario: str | Path, out: Path) -> None:
+    """ConfigError (what differs, how to go on) unless `plan` is the recorded sweep (grid key order included)."""
+    again = ""
+    if isinstance(manifest.get("grid"), dict) and isinstance(manifest.get("seeds"), int) and isinstance(manifest.get("overrides"), dict):
+        again = "; to continue it: " + _resume_command(scenario, out, manifest["grid"], manifest["seeds"], manifest["overrides"])
+    mine_grid = _jsonable(plan.grid)
+    theirs_grid = manifest.get("grid")
+    if theirs_grid == mine_grid and list(theirs_grid) != list(mine_grid):
+        raise ConfigError(
+            f"{path}: cannot resume: grid key order differs (this sweep: {', '.join(theirs_grid)}; now: {', '.join(mine_grid)}): "
+            f"cells are numbered in that order{again}"
+        )
     for key, mine in (
         ("scenario", plan.scenario),
-        ("grid", _jsonable(plan.grid)),
+        ("grid", mine_grid),
         ("seeds", plan.seeds),
         ("overrides", plan.overrides),
         ("scenario_seed", plan.scenario_seed),
@@ -431,7 +431,7 @@ def _check_resumable(manifest: dict[str, Any], plan: SweepPlan, path: Path) -> N
         if theirs != mine:
             raise ConfigError(
                 f"{path}: cannot resume: {key} differs (this sweep: {json.dumps(theirs)}; now: {json.dumps(mine)}); "
-                "give the same --grid/--seeds/--set, or start a new sweep (--out DIR or --overwrite)"
+                f"give the same --grid/--seeds/--set, or start a new sweep (--out DIR or --overwrite){again}"
             )
     if manifest.get("config_sha256") != plan.config_sha256:
         raise ConfigError(
@@ -486,8 +486,8 @@ def run_sweep(
     overrides: dotted --set overrides applied to every run.
     workers:   local processes (default os.cpu_count(), capped at the runs to do), or
                the worker count of scheduler="local".
-    scheduler: None = local processes; "tcp://host:8786" = a Dask scheduler;
-               "local" = an in-process Dask LocalCluster.
+    scheduler: None = local processes; "tcp://host:8786" = a Dask scheduler, or the
+               path of its scheduler file; "local" = an in-process Dask LocalCluster.
     resume:    skip runs recorded ok in out_dir (failed ones are retried); refuses if
                the manifest's scenario, grid, seeds or overrides differ.
     overwrite: start afresh in an out_dir that holds run files (they are deleted);
@@ -510,25 +510,44 @@ def run_sweep(
         raise ConfigError("--resume and --overwrite exclude each other")
     plan = plan_sweep(scenario, grid=grid, seeds=seeds, overrides=user_overrides)
     out = Path(out_dir) if out_dir is not None else DEFAULT_SWEEP_ROOT / plan.scenario
+    try:
+        storage.check_output_dir(out, "--out")
+    except storage.OutputError as e:
+        raise ConfigError(str(e)) from None
+    _check_folder(out, plan, resume, overwrite, scenario)  # read-only first: bad input writes nothing
+    with records.sweep_lock(out):  # one sweep at a time in a folder
+        return _run_locked(plan, out, scenario, grid, seeds, user_overrides, workers, scheduler, resume, overwrite, progress, t0)
+
+
+def _check_folder(out: Path, plan: SweepPlan, resume: bool, overwrite: bool, scenario: str | Path, set_aside: bool = False) -> tuple[list[Path], set[str]]:
+    """(run files in out, ids of the runs recorded ok); ConfigError if out holds another
+    sweep. With `set_aside` (under the lock) an unreadable manifest and records that are
+    not this plan's are moved to quarantine/ (`records`)."""
     manifest_path = out / "sweep.json"
     existing = _existing_run_files(out)
-
     done_ok: set[str] = set()
     if resume:
-        if manifest_path.is_file():
-            try:
-                old = json.loads(manifest_path.read_text())
-            except json.JSONDecodeError:
-                raise ConfigError(f"{manifest_path}: unreadable manifest; cannot resume") from None
-            _check_resumable(old, plan, manifest_path)
-            done_ok = {rid for rid, rec in read_records(out, plan).items() if rec["status"] == "ok"}
-        elif existing:
-            raise ConfigError(f"{out}: run files but no sweep.json; cannot check they belong to this sweep (use --overwrite)")
+        old, why = records.read_manifest(manifest_path)
+        if old is not None:
+            _check_resumable(old, plan, manifest_path, scenario, out)
+        elif why is not None and set_aside:  # the records carry their own identity
+            records.quarantine(out, manifest_path, why)
+        if set_aside:
+            done_ok = {rid for rid, rec in records.load_records(out, plan, set_aside=True).items() if rec["status"] == "ok"}
     elif existing and not overwrite:
         raise ConfigError(
             f"{out}: already holds a sweep ({len(existing)} run files); pass --resume to continue it, "
             "--overwrite to start over, or --out DIR"
         )
+    return existing, done_ok
+
+
+def _run_locked(plan: SweepPlan, out: Path, scenario: str | Path, grid: dict[str, list] | None, seeds: int | None, user_overrides: dict[str, Any],
+                workers: int | None, scheduler: str | None, resume: bool, overwrite: bool, progress: bool, t0: float) -> SweepResult:  # fmt: skip
+    manifest_path = out / "sweep.json"
+    for folder in (out, out / "runs"):  # what killed writers left
+        storage.remove_stale_temps(folder)
+    existing, done_ok = _check_folder(out, plan, resume, overwrite, scenario, set_aside=True)
     todo = [t for t in plan.tasks if t.run_id not in done_ok]
 
     backend = _open_backend(scheduler, workers, len(todo)) if todo else None
@@ -553,14 +572,14 @@ def run_sweep(
         if backend is not None:  # an error: abandon whatever is still running
             backend.close(cancel=True)
 
-    records = read_records(out, plan)
-    rows = result_rows(plan, records)
+    recs = read_records(out, plan)
+    rows = result_rows(plan, recs)
     csv_path = write_results_csv(out / "results.csv", list(plan.grid), rows)
     tables_path = out / "tables.md"
     storage.write_text(tables_path, build_tables(rows, plan.grid, title=f"Sweep {plan.scenario}", n_runs=plan.n_runs))
     write_heatmaps(out, rows, plan.grid)
-    n_ok = sum(r["status"] == "ok" for r in records.values())
-    n_failed = sum(r["status"] == "failed" for r in records.values())
+    n_ok = sum(r["status"] == "ok" for r in recs.values())
+    n_failed = sum(r["status"] == "failed" for r in recs.values())
     wall = time.perf_counter() - t0
     interrupted = stop.signal is not None
     storage.write_json(

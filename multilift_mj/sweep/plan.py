@@ -31,6 +31,8 @@ from multilift_mj.config import (
     apply_overrides,
     load_scenario,
     resolve_path,
+    sc_to_raw,
+    scenario_from_dict,
 )
 
 FAIL_ENV = "MULTILIFT_SWEEP_FAIL_RUN"
@@ -41,10 +43,19 @@ SEED_RULE = "numpy.random.SeedSequence([scenario seed, cell, replicate]).generat
 
 @dataclass(frozen=True)
 class RunTask:
-    """One run, as shipped to a worker (picklable; no Scenario object inside)."""
+    """One run, as shipped to a worker (picklable; no Scenario object inside).
 
-    scenario_path: str
-    #: The sweep's --set overrides followed by this cell's values (the cell wins).
+    It carries the resolved scenario itself, not its path, so a worker needs only the
+    package installed: no scenario file, no shared filesystem (`task_scenario`).
+    """
+
+    #: This run's resolved scenario as plain sections (`config.sc_to_raw`; [sweep] emptied):
+    #: the file, the sweep's --set overrides and the cell's values, all applied.
+    scenario: dict[str, Any]
+    #: Where it came from (for messages only).
+    source: str
+    #: The sweep's --set overrides followed by this cell's values (the cell wins); already
+    #: applied in `scenario`, kept for the record.
     overrides: dict[str, Any]
     values: dict[str, Any]
     cell: int
@@ -53,6 +64,30 @@ class RunTask:
     run_id: str
     #: Test hook: "" normally, "raise" or "crash" (see multilift_mj.sweep.execute).
     fail: str = ""
+    #: The text of the scenario's own aero table (aero.table), "" for the shipped one.
+    aero_table_csv: str = ""
+    #: sha256 of this run's resolved scenario (less [scenario] and [sweep]) and aero table
+    #: text: its record carries it, and resume takes a record only if it matches.
+    config_sha256: str = ""
+
+
+def task_scenario(task: RunTask) -> Scenario:
+    """The scenario of one run, built (and validated) from what the task carries.
+
+    A custom aero table travels as text and is written once per worker machine to its
+    temp folder under its content hash."""
+    raw = {sec: dict(body) for sec, body in task.scenario.items()}
+    if task.aero_table_csv:
+        import tempfile
+
+        from multilift_mj import storage
+
+        digest = hashlib.sha256(task.aero_table_csv.encode()).hexdigest()[:16]
+        path = Path(tempfile.gettempdir()) / f"multilift_aero_{digest}.csv"
+        if not path.is_file():
+            storage.write_text(path, task.aero_table_csv)
+        raw["aero"]["table"] = str(path)
+    return scenario_from_dict(raw, f"{task.source} [{task.run_id}]")
 
 
 @dataclass(frozen=True)
@@ -148,6 +183,14 @@ def _config_hash(sc: Scenario) -> str:
     return hashlib.sha256(json.dumps(d, sort_keys=True, default=str).encode()).hexdigest()
 
 
+def run_config_hash(resolved: dict[str, Any], aero_table_csv: str = "") -> str:
+    """sha256 of one run's resolved sections (`sc_to_raw`, less [scenario] and [sweep])
+    and its custom aero table's text: the identity its record is checked against."""
+    d = {k: v for k, v in resolved.items() if k not in ("scenario", "sweep")}
+    d["aero_table_sha256"] = hashlib.sha256(aero_table_csv.encode()).hexdigest() if aero_table_csv else ""
+    return hashlib.sha256(json.dumps(d, sort_keys=True, default=str).encode()).hexdigest()
+
+
 def _hook_ids(var: str) -> set[str]:
     return {s.strip() for s in os.environ.get(var, "").split(",") if s.strip()}
 
@@ -198,18 +241,32 @@ def plan_sweep(
 
     keys = list(norm)
     cells = [dict(zip(keys, combo)) for combo in itertools.product(*norm.values())]
-    if len(keys) > 1:  # combinations may be invalid even when every value alone is fine
-        for cell in cells:
-            apply_overrides(bare, cell, where="--grid")
 
     fail_ids, crash_ids = _hook_ids(FAIL_ENV), _hook_ids(CRASH_ENV)
+    tables: dict[str, str] = {}  # aero.table path → its text
     tasks = []
     for c, cell in enumerate(cells):
+        # Every cell is built: combinations may be invalid even when every value alone is fine.
+        resolved = sc_to_raw(apply_overrides(bare, cell, where="--grid"))
+        table = resolved["aero"]["table"]
+        if table and table not in tables:
+            if resolved["aero"]["enabled"]:
+                from multilift_mj.physics.aero import table_problem
+
+                problem = table_problem(table)
+                if problem is not None:
+                    raise ConfigError(f"{base.source}: aero.table = {table!r}: {problem}")
+            try:
+                tables[table] = Path(table).read_text(encoding="utf-8")
+            except (OSError, UnicodeDecodeError) as e:
+                raise ConfigError(f"{base.source}: aero.table = {table!r}: {type(e).__name__}: {e}") from None
+        cell_hash = run_config_hash(resolved, tables.get(table, ""))
         for r in range(n_seeds):
             rid = run_id(c, r)
             tasks.append(
                 RunTask(
-                    scenario_path=str(path.resolve()),
+                    scenario=resolved,
+                    source=str(path.resolve()),
                     overrides={**run_overrides, **cell},
                     values=dict(cell),
                     cell=c,
@@ -217,6 +274,8 @@ def plan_sweep(
                     seed=derive_seed(base.sim.seed, c, r),
                     run_id=rid,
                     fail="crash" if rid in crash_ids else "raise" if rid in fail_ids else "",
+                    aero_table_csv=tables.get(table, ""),
+                    config_sha256=cell_hash,
                 )
             )
     return SweepPlan(

@@ -1,0 +1,76 @@
+#!/usr/bin/env bash
+# The package as a user gets it: build the sdist and the wheel (the wheel from the
+# sdist), install the wheel alone into a fresh virtual environment outside the source
+# tree, and from an empty folder run `multilift --version`, `scenarios`, a short `run`,
+# a two-run `sweep` and `model`; check that nothing was written into the installation.
+#
+#   bash .ci/wheel_check.sh [WORK_DIR]     (default: a new temp folder; PY=python3.X to pick the interpreter)
+#
+# Needs PyPI (build, setuptools, the package's dependencies). Run by .ci/run.
+set -euo pipefail
+src="$(cd "$(dirname "$0")/.." && pwd)"
+if [ -n "${1:-}" ]; then mkdir -p "$1" && work="$(cd "$1" && pwd)"; else work="$(mktemp -d)"; fi
+PY="${PY:-python3}"
+unset PYTHONPATH VIRTUAL_ENV
+say() { printf '\n== wheel check: %s\n' "$*"; }
+
+say "build sdist and wheel ($("$PY" --version))"
+"$PY" -m venv "$work/buildenv"
+"$work/buildenv/bin/pip" install -q --upgrade pip build
+"$work/buildenv/bin/python" -m build --outdir "$work/dist" "$src" >"$work/build.log" 2>&1 || { tail -40 "$work/build.log"; exit 1; }
+wheel="$(ls "$work"/dist/multilift_mj-*.whl)"
+sdist="$(ls "$work"/dist/multilift_mj-*.tar.gz)"
+ls -l "$work/dist"
+
+say "contents"
+"$work/buildenv/bin/python" - "$wheel" "$sdist" "$src" <<'PYEOF'
+import pathlib, sys, tarfile, zipfile
+
+wheel, sdist, src = sys.argv[1], sys.argv[2], pathlib.Path(sys.argv[3])
+names = zipfile.ZipFile(wheel).namelist()
+shipped = sorted(p.name for p in (src / "multilift_mj/data/scenarios").glob("*.toml"))
+need = [f"multilift_mj/data/scenarios/{n}" for n in shipped] + ["multilift_mj/data/aero/conex_coefficients.csv", "multilift_mj/cli.py"]
+missing = [n for n in need if n not in names]
+assert not missing, f"wheel lacks {missing}"
+assert any(n.endswith(".dist-info/licenses/LICENSE") for n in names), "wheel lacks LICENSE"
+stray = [n for n in names if "__pycache__" in n or n.startswith(("tests/", "renders/", "scenarios/", "models/"))]
+assert not stray, f"wheel holds {stray[:5]}"
+meta = zipfile.ZipFile(wheel).read(next(n for n in names if n.endswith(".dist-info/METADATA"))).decode()
+assert "License-Expression: Apache-2.0" in meta and "Requires-Python: >=3.11" in meta, meta[:600]
+members = [m.split("/", 1)[-1] for m in tarfile.open(sdist).getnames()]
+for n in ("LICENSE", "CITATION.cff", "pyproject.toml", "README.md", *need):
+    assert n in members, f"sdist lacks {n}"
+print(f"wheel: {len(names)} files, {len(shipped)} scenarios; sdist: {len(members)} entries")
+PYEOF
+
+say "install the wheel into a fresh venv"
+"$PY" -m venv "$work/venv"
+"$work/venv/bin/pip" install -q --upgrade pip
+"$work/venv/bin/pip" install -q "$wheel"
+rm -rf "$work/empty" && mkdir "$work/empty" && cd "$work/empty"  # not the source tree: nothing to import by accident
+site="$("$work/venv/bin/python" -c 'import multilift_mj, pathlib; print(pathlib.Path(multilift_mj.__file__).parent)')"
+case "$site" in "$work/venv/"*) ;; *) echo "multilift_mj imported from $site, not the fresh venv"; exit 1;; esac
+find "$site" -type f -not -path '*/__pycache__/*' | sort >"$work/installed.before"
+
+say "run from an empty folder"
+ml="$work/venv/bin/multilift"
+version="$("$ml" --version)"
+echo "$version"
+[ "$version" = "multilift_mj $("$work/venv/bin/python" -c 'import multilift_mj; print(multilift_mj.__version__)')" ]
+"$ml" scenarios | tee scenarios.txt
+for s in hover_mc_cable_angle hover_mc_stiffness transport_4heli transport_6heli; do grep -q "^$s " scenarios.txt; done
+"$ml" scenarios show transport_4heli >show.toml && grep -q '^\[control\]' show.toml
+"$ml" run hover_mc_cable_angle --set sim.duration_s=5 --no-plots
+test -s renders/hover_mc_cable_angle/summary.json
+"$ml" sweep hover_mc_cable_angle --grid cable.angle_deg=37 --grid wind.speed_mps=2,6 --seeds 1 --set sim.duration_s=2 --workers 2
+[ "$(wc -l <renders/sweeps/hover_mc_cable_angle/results.csv)" -eq 3 ]
+"$ml" model transport_4heli -o transport_4heli.xml
+head -c 8 transport_4heli.xml | grep -q '<mujoco'
+"$ml" run ./show.toml --set sim.duration_s=1 --no-plots --out by_path  # a scenario by path
+test -s by_path/summary.json
+
+say "nothing written into the installation"
+find "$site" -type f -not -path '*/__pycache__/*' | sort >"$work/installed.after"
+diff "$work/installed.before" "$work/installed.after"
+ls -R "$work/empty" | head -30
+say "ok"
