@@ -247,6 +247,12 @@ def _run_dir(path: str) -> Path:
     p = Path(path)
     if not (p / "timeseries.npz").is_file():
         raise UsageError(f"{p}: not a run folder (no timeseries.npz; make one with `multilift run`)")
+    from multilift_mj import storage
+
+    try:
+        storage.load_timeseries(p)
+    except Exception as e:  # a damaged file is bad input: name it
+        raise UsageError(f"{p / 'timeseries.npz'}: unreadable ({type(e).__name__}: {' '.join(str(e).split())[:120]})") from None
     return p
 
 
@@ -312,7 +318,6 @@ def cmd_analyze(a: argparse.Namespace) -> int:
     elif a.study == "controllability":
         res = analysis.controllability_study(out)
     else:
-        from multilift_mj.config import load_scenario
         from multilift_mj.studies.response import moment_response_study
 
         _scenario(a.scenario, None)  # bad name or file: one line, exit 2
@@ -354,6 +359,36 @@ def cmd_sweep(a: argparse.Namespace) -> int:
     return 1 if res.n_failed else 0  # everything is written; scripts can still notice failures
 
 
+def cmd_study(a: argparse.Namespace) -> int:
+    from multilift_mj.studies import li2014
+    from multilift_mj.sweep import parse_grid_arg
+
+    designs = li2014.check_designs(d.strip() for d in a.designs.split(","))
+    if a.seeds is not None and a.seeds < 1:
+        raise UsageError(f"--seeds = {a.seeds}: must be >= 1")
+    if a.workers is not None and a.workers < 1:
+        raise UsageError(f"--workers = {a.workers}: must be >= 1")
+    grids: dict[str, dict[str, list]] = {}
+    for text in a.grid or []:  # hidden: EXPERIMENT:KEY=V1,V2 (reduced studies, for tests)
+        exp, sep, rest = text.partition(":")
+        if not sep:
+            raise UsageError(f"--grid {text!r}: expected EXPERIMENT:KEY=V1,V2,…")
+        key, values = parse_grid_arg(rest)
+        grids.setdefault(exp, {})[key] = values
+    res = li2014.run_study(
+        Path(a.out) if a.out else None,
+        designs=designs,
+        seeds=a.seeds,
+        workers=a.workers,
+        scheduler=a.scheduler,
+        overrides=_overrides(a.set),
+        grids=grids,
+        plots=not a.no_plots,
+    )
+    print(f"study {li2014.STUDY}: {res.wall_s:.0f} s, {res.n_failed} failed run(s); wrote {res.report} and {res.study_json}")
+    return 1 if res.n_failed else 0  # everything is written; scripts can still notice failures
+
+
 def cmd_bench(a: argparse.Namespace) -> int:
     if not 1 <= a.repeats <= 1000:
         raise UsageError(f"--repeats = {a.repeats}: must be in [1, 1000]")
@@ -384,6 +419,8 @@ EXAMPLES = {
     "validate": "multilift validate --quick",
     "sweep": "multilift sweep hover_mc_cable_angle --grid wind.speed_mps=4,12 --seeds 5 --workers 2",
     "bench": "multilift bench --quick --repeats 1",
+    "study": "multilift study li2014 --designs anchored --seeds 5 --workers 2",
+    "li2014": "multilift study li2014 --designs li2014,anchored --seeds 5 --workers 2 --out renders/studies/li2014_k5",
 }
 
 
@@ -481,6 +518,24 @@ def _register_tools(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=cmd_bench)
 
 
+def _register_study(sub: argparse._SubParsersAction) -> None:
+    s = sub.add_parser("study", help="re-run a published study and compare (li2014: the source study's experiments, per design)")
+    ss = s.add_subparsers(dest="study", metavar="{li2014}", required=True)
+    p = ss.add_parser(
+        "li2014",
+        help="cable-angle and stiffness Monte Carlo, both transports, the step gust; report.md beside the published values",
+    )
+    p.add_argument("--designs", default="li2014,anchored", help="control.design values to run, comma-separated, in report order")
+    p.add_argument("--seeds", type=int, help="replicates per Monte Carlo cell (default: the scenarios' 20, as published)")
+    p.add_argument("--workers", type=int, help="local processes (default: cores)")
+    p.add_argument("--scheduler", help="Dask: a scheduler address tcp://host:8786, a scheduler file, or 'local'; default: local processes")
+    p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario key in every run (repeatable; not control.design)")
+    p.add_argument("--no-plots", action="store_true", help="skip the plots of the single runs")
+    p.add_argument("--out", help="study folder; run again with the same options to resume (default ./renders/studies/li2014/)")
+    p.add_argument("--grid", action="append", help=argparse.SUPPRESS)  # EXPERIMENT:KEY=V1,V2: a reduced study (tests)
+    p.set_defaults(func=cmd_study)
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="multilift",
@@ -518,6 +573,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.set_defaults(func=cmd_scenarios, action=None)
 
     _register_tools(sub)
+    _register_study(sub)
     _finish_help(p)
     return p
 

@@ -23,6 +23,10 @@ from multilift_mj.constants import GRAVITY, box_inertia
 from multilift_mj.control.allocation.settings import AllocatorSettings
 
 
+#: Values of control.design.
+DESIGNS = ("anchored", "li2014")
+
+
 class ConfigError(ValueError):
     """A bad scenario file or option; str(err) is the one line shown to the user."""
 
@@ -151,6 +155,11 @@ class TrajectoryConfig:
 
 @dataclass(frozen=True)
 class ControlConfig:
+    #: The controller design: "anchored" (this project's: the formation is built around
+    #: the desired pose, with a command-filter lead and formation-rate feed-forward) or
+    #: "li2014" (the source study's OBTLC as written: measured-state formation, hard
+    #: cable-angle allocation, incremental outer-loop inversion). README: the two designs.
+    design: str = "anchored"
     # Top layer (payload PID) natural frequencies and damping ratios. Chosen well
     # below the helicopters' bandwidth: the helicopter position loop runs at
     # ~0.8 rad/s through 4 rad/s attitude filters; the payload loop sits lower still.
@@ -377,7 +386,8 @@ def max_helicopters(cable_length_m: float, min_separation_m: float, attachment_r
     s = min_separation_m / (2.0 * r)
     if s >= 1.0:
         return 1
-    return int(2.0 / (1.0 - math.sqrt(1.0 - s * s)) + 1e-9)
+    gap = 1.0 - math.sqrt(1.0 - s * s)
+    return 1 << 30 if gap <= 0.0 else int(min(2.0 / gap + 1e-9, 1 << 30))
 
 
 def _check_ranges(sc: Scenario) -> None:
@@ -447,6 +457,10 @@ def validate(sc: Scenario) -> None:
     _check(c.length_m > 0, w, "cable.length_m", c.length_m, "must be > 0")
     _check(c.youngs_modulus_mpa > 0, w, "cable.youngs_modulus_mpa", c.youngs_modulus_mpa, "must be > 0")
     _check(c.diameter_mm > 0, w, "cable.diameter_mm", c.diameter_mm, "must be > 0")
+    # Upper bounds before anything is derived from them (stiffness E·A/L0 overflows otherwise).
+    _check(c.length_m <= 1e4, w, "cable.length_m", c.length_m, "must be <= 10000 m")
+    _check(c.diameter_mm <= 1e3, w, "cable.diameter_mm", c.diameter_mm, "must be <= 1000 mm")
+    _check(c.youngs_modulus_mpa <= 2e6, w, "cable.youngs_modulus_mpa", c.youngs_modulus_mpa, "must be <= 2e6 MPa (2000 GPa, above any material)")
     _check(math.isnan(c.damping_ns_per_m) or c.damping_ns_per_m >= 0, w, "cable.damping_ns_per_m", c.damping_ns_per_m, "must be >= 0")
     _check(0 < c.angle_deg < 90, w, "cable.angle_deg", c.angle_deg, "must be in (0, 90) degrees")
     wd = sc.wind
@@ -479,6 +493,13 @@ def validate(sc: Scenario) -> None:
     _check(k.rate_filter_tau_s >= 0, w, "control.rate_filter_tau_s", k.rate_filter_tau_s, "must be >= 0")
     for key in ("pos_omega", "pos_zeta", "att_omega", "att_zeta", "heli_omega", "heli_zeta", "pos_integral_tau_s", "att_integral_tau_s"):
         _check(getattr(k, key) > 0, w, f"control.{key}", getattr(k, key), "must be > 0")
+    for key in ("pos_omega", "pos_zeta", "att_omega", "att_zeta", "heli_omega", "heli_zeta"):
+        _check(getattr(k, key) <= 100.0, w, f"control.{key}", getattr(k, key), "must be <= 100 (rad/s or damping ratio)")
+    for key in ("pos_integral_tau_s", "att_integral_tau_s", "rate_filter_tau_s", "formation_rate_tau_s", "heli_lead_tau_s"):
+        _check(getattr(k, key) <= 1e6, w, f"control.{key}", getattr(k, key), "must be <= 1e6 s")
+    for key in ("pos_integral_limit_mps2", "att_integral_limit_radps2"):
+        _check(0 <= getattr(k, key) <= 1e3, w, f"control.{key}", getattr(k, key), "must be in [0, 1000]")
+    _check(k.design in DESIGNS, w, "control.design", k.design, "must be 'anchored' or 'li2014'")
     _check(k.formation_reference in ("desired", "measured"), w, "control.formation_reference", k.formation_reference, "must be 'desired' or 'measured'")
     _check(k.cable_force_feedforward in ("measured", "commanded"), w, "control.cable_force_feedforward", k.cable_force_feedforward, "must be 'measured' or 'commanded'")
     allocator_problem = AllocatorSettings.scenario_problem(sc)

@@ -18,9 +18,9 @@ the old folder as it was.
 from __future__ import annotations
 
 import csv
+import errno
 import io as _stdio
 import json
-import errno
 import os
 import re
 import shutil
@@ -131,9 +131,9 @@ def write_text(path: str | Path, text: str) -> None:
 
 def _json_default(o: Any) -> Any:
     if isinstance(o, np.ndarray):
-        return o.tolist()
+        return _finite(o.tolist())  # NaN inside an array → null too
     if isinstance(o, np.generic):
-        return o.item()
+        return _finite(o.item())
     if isinstance(o, float) and not np.isfinite(o):
         return None
     raise TypeError(f"not JSON serialisable: {type(o).__name__}")

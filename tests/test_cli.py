@@ -1,10 +1,12 @@
 """The command line end to end: a run folder's contract, and Ctrl-C keeps the run so far."""
 
 import json
+import os
 import signal
 import subprocess
 import sys
 import time
+from typing import Any
 
 import numpy as np
 import pytest
@@ -30,21 +32,57 @@ def test_run_writes_the_contract_files(tmp_path):
     assert not list(out.glob(".*.tmp"))
 
 
+def _read_until(fd: int, pattern: Any, timeout: float) -> str:
+    """Read a pty until `pattern` matches what came (or EOF / timeout); returns the text."""
+    import select
+
+    text, deadline = "", time.monotonic() + timeout
+    while time.monotonic() < deadline and not pattern.search(text):
+        ready, _, _ = select.select([fd], [], [], 0.5)
+        if ready:
+            try:
+                chunk = os.read(fd, 4096)
+            except OSError:  # EIO: the child closed its end
+                break
+            if not chunk:
+                break
+            text += chunk.decode("utf-8", "replace")
+    return text
+
+
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
 def test_ctrl_c_keeps_the_run_so_far(tmp_path, signum):
-    """Ctrl-C, and SIGTERM the same way (a batch system's stop)."""
+    """Ctrl-C, and SIGTERM the same way (a batch system's stop). stderr is a terminal, so
+    the progress bar says when the run is simulating; the signal comes after 2 s simulated."""
+    import pty
+    import re
+
     out = tmp_path / "run"
+    import fcntl
+    import struct
+    import termios
+
+    master, slave = pty.openpty()
+    fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 120, 0, 0))  # tqdm draws in 120 columns
     proc = subprocess.Popen(
         [sys.executable, "-m", "multilift_mj", "run", "hover_mc_cable_angle", "--out", str(out), "--set", "sim.duration_s=36000", "--set", "sim.record_every=50", "--no-plots"],
         stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
+        stderr=slave,
         text=True,
     )
-    time.sleep(10.0)  # imports, numba cache load or compile, then some simulated seconds
-    proc.send_signal(signum)
-    _, err = proc.communicate(timeout=60)
+    os.close(slave)
+    try:
+        seen = _read_until(master, re.compile(r"\b([2-9]|\d\d+)/36000 sim s"), timeout=300)
+        assert proc.poll() is None, seen
+        proc.send_signal(signum)
+        proc.communicate(timeout=60)
+        err = seen + _read_until(master, re.compile(r"multilift: interrupted"), timeout=10)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        os.close(master)
     assert proc.returncode == 130, err
-    assert "Traceback" not in err
+    assert "Traceback" not in err and "interrupted" in err
     summary = json.loads((out / "summary.json").read_text())
     assert summary["interrupted"] is True and summary["exit_status"] == "INTERRUPTED"
     assert 0 < summary["sim_time_s"] < 36000

@@ -104,8 +104,10 @@ def test_active_constraints_go_through_proxsuite(monkeypatch):
         {"noise.enabled": False, "aero.enabled": False, "wind.turbulence": False, "wind.speed_mps": 0.0},
         {"helicopters.wind_on_drag": True, "helicopters.count": 3},
         {"wind.gust_speed_mps": 8.0, "wind.gust_from_deg": 90.0, "wind.gust_start_s": 3.0, "noise.hold_s": 0.1},
+        {"control.design": "li2014"},
+        {"control.design": "li2014", "helicopters.count": 6, "cable.length_m": 65.0, "payload.mass_kg": 3000.0, "payload.inertia_kgm2": []},
     ],
-    ids=["measured-frame", "no-filters", "calm", "gusty-drag-N3", "step-gust-held-noise"],
+    ids=["measured-frame", "no-filters", "calm", "gusty-drag-N3", "step-gust-held-noise", "li2014", "li2014-N6"],
 )
 def test_options_equal_the_python_loop(overrides):
     sc = load_scenario("hover_mc_cable_angle").replace(**{"sim.duration_s": 8.0, **overrides})
@@ -230,5 +232,6 @@ def test_time_is_read_through_mujoco_api():
     sim.data.time = 12.345678901234567
     parts = fl.MjState(np.uint64(sim.model._address), np.uint64(sim.data._address), buf := np.zeros(1), np.uint64(buf.ctypes.data),
                        sim.data.qpos, sim.data.qvel, sim.data.ctrl, sim.data.warning.number, 0, 0, sim.heli_q, sim.heli_v,
-                       sim.heli_q, sim.heli_v[:, 0].copy(), 1, 0.02)  # fmt: skip
+                       sim.heli_q, sim.heli_v[:, 0].copy(), 1, 0.02, sim.data.act, sim.data.qacc, sim.rotor_q,
+                       sim.thrust_actadr)  # fmt: skip
     assert fl._mj_time(parts) == 12.345678901234567

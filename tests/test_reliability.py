@@ -170,6 +170,11 @@ def test_other_commands_check_their_options(capsys, tmp_path):
         (["validate", "--out", tmp_path / "f"], ["--out"]),
     ]
     (tmp_path / "f").write_text("")
+    damaged = tmp_path / "damaged"
+    damaged.mkdir()
+    (damaged / "timeseries.npz").write_bytes(b"PK\x03\x04 not a zip")
+    cases += [(["plot", damaged], ["timeseries.npz: unreadable"]), (["render", damaged], ["timeseries.npz: unreadable"])]
+    cases += [(["sweep", SCENARIO, "--seeds", "100000000", "--out", tmp_path / "sw"], ["--seeds = 100000000", "at most"])]
     for args, words in cases:
         rc, err, _ = _cli(capsys, *args)
         _assert_bad_input(rc, err, *words)

@@ -169,9 +169,10 @@ class HelicopterController:
         self.lead = CommandFilterInverse(n, dt, cfg.heli_lead_tau_s) if cfg.heli_lead_tau_s > 0 else None
         self._inversion = HelicopterState(float(self.m), float(self.kp), float(self.kd), float(self.max_tilt), 0.5 * AIR_DENSITY * HELI_FLAT_PLATE_AREA_M2, _NO_LEAD)
 
-    def kernel_state(self) -> HelicopterState:
-        """Constants (and the lead's state, after its first call) for compiled code."""
-        lead = self.lead.kernel_state() if self.lead is not None else CommandFilterInverse.disabled_state(self.n)
+    def kernel_state(self, with_lead: bool = True) -> HelicopterState:
+        """Constants (and the lead's state, after its first call; off with `with_lead`
+        False) for compiled code."""
+        lead = self.lead.kernel_state() if self.lead is not None and with_lead else CommandFilterInverse.disabled_state(self.n)
         return self._inversion._replace(lead=lead)
 
     def thrust_demand(self, ref_pos, ref_vel, ref_acc, pos, vel, cable_force_ned, v_air_ned) -> np.ndarray:

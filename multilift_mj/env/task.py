@@ -360,6 +360,8 @@ def load(
         sc = scenario.replace(**dict(overrides)) if overrides else scenario
     else:
         sc = load_scenario(scenario, dict(overrides) if overrides else None)
+    if sc.control.design != "anchored":
+        raise ValueError(f"control.design = {sc.control.design!r}: the RL environment flies the 'anchored' design only (so far)")
     seed = sc.sim.seed if seed is None else int(seed)
     if seed < 0:
         raise ValueError(f"seed = {seed}: must be >= 0")

@@ -40,8 +40,11 @@ import numpy as np
 from multilift_mj import frames
 from multilift_mj.control import allocation as al
 from multilift_mj.control.filters import update_state
+from multilift_mj.control.cone import ConeAllocator, cone_allocate
 from multilift_mj.control.formation import cable_geometry
 from multilift_mj.control.helicopter import invert_commands, lead_terms
+from multilift_mj.control.incremental import incremental_commands
+from multilift_mj.control.li2014_formation import commanded_lengths, measured_formation, stretch_rate_update
 from multilift_mj.control.payload import PayloadCommand, pid_update
 from multilift_mj.control.trajectory import DesiredState, sample_into
 from multilift_mj.jit import njit
@@ -89,6 +92,10 @@ class MjState(NamedTuple):
     thrust_act: np.ndarray
     n_sub: int
     dt: float
+    act: np.ndarray
+    qacc: np.ndarray
+    rotor_q: np.ndarray
+    thrust_actadr: np.ndarray
 
 
 class StepState(NamedTuple):
@@ -125,6 +132,13 @@ class LoopParts(NamedTuple):
     heli: object  # control.helicopter.HelicopterState
     noise: st.NoiseState
     rec: object  # run.recorder.RecorderState
+    # control.design = "li2014": its middle layer, formation and bottom layer (their
+    # states are carried by both designs, so one compiled loop flies either)
+    li2014: bool
+    cone: object  # control.cone.ConeState
+    cone_alpha: np.ndarray  # (N,) commanded cable angles, rad
+    formation: object  # control.li2014_formation.FormationState
+    incremental: object  # control.incremental.IncrementalState
 
 
 class Scratch(NamedTuple):
@@ -218,22 +232,36 @@ def _run_steps(p, scr, istate):  # pragma: no cover - compiled
         force, moment, wrench, acc_cmd, wdot_cmd = pid_update(p.pid, des[0], des[1], des[2], des[3], des[4], des[5], pos, vel,
                                                               euler, omega, R_frame, p.pid.rate_alpha)  # fmt: skip
         # ---- Simulation.allocate (Python answers what the compiled allocation cannot) ----
-        if not (p.alloc_on and al.compiled_allocate(wrench, p.alloc, forces)):
+        if p.li2014:
+            allocated = cone_allocate(p.cone, wrench, p.cone_alpha, forces)
+        else:
+            allocated = p.alloc_on and al.compiled_allocate(wrench, p.alloc, forces)
+        if not allocated:
             _keep_observation(scr, pos, vel, R, euler, omega, hpos, hvel, wind, des)
             _keep_command(scr, force, moment, wrench, acc_cmd, wdot_cmd)
             return CODE_NEED_ALLOC
         # ---- Simulation.control_bottom ----
         p.pid.hold[0] = False
-        r_cg = cable_geometry(forces, s.attachments, s.cable_length_m, s.stiffness)[0]
-        update_state(r_cg, p.rcg)
-        rate, racc = st.limited_rates(p.rcg.rate, p.rcg.acc)
-        ref_p, ref_v, ref_a = st.formation_references(s.desired_frame, r_cg, des[0], des[1], des[2], des[3], des[4], des[5],
-                                                      R_frame, pos, vel, omega, acc_cmd, wdot_cmd, rate, racc)  # fmt: skip
+        if p.li2014:
+            stretch_rate_update(p.formation, commanded_lengths(p.formation, forces))
+            ref_p, ref_v, ref_a, r_cg, _, _ = measured_formation(p.formation, forces, pos, vel, R, omega, acc_cmd, wdot_cmd,
+                                                                 p.formation.length_rate)  # fmt: skip
+        else:
+            r_cg = cable_geometry(forces, s.attachments, s.cable_length_m, s.stiffness)[0]
+            update_state(r_cg, p.rcg)
+            rate, racc = st.limited_rates(p.rcg.rate, p.rcg.acc)
+            ref_p, ref_v, ref_a = st.formation_references(s.desired_frame, r_cg, des[0], des[1], des[2], des[3], des[4], des[5],
+                                                          R_frame, pos, vel, omega, acc_cmd, wdot_cmd, rate, racc)  # fmt: skip
         st.hold_heading(des[1], s.heading)
         v_air = hvel - s.heli_wind
         f_ff = st.cable_feedforward(s.measured_feedforward, s.has_cmd_force, st.cable_forces_ned(tension, dir_ned), s.cmd_force)
         st.store_commanded_forces(forces, R_frame, s.cmd_force, s.has_cmd_force)
-        phi, theta, thrust = invert_commands(p.heli, ref_p, ref_v, ref_a, hpos, hvel, f_ff, v_air, s.heading)
+        if p.li2014:
+            filtered = st.filtered_commands(mj.qpos, mj.act, mj.rotor_q, mj.thrust_actadr)
+            acc_h = st.helicopter_acceleration(mj.qacc, mj.heli_v)
+            phi, theta, thrust = incremental_commands(p.incremental, ref_p, ref_v, ref_a, hpos, hvel, acc_h, filtered)
+        else:
+            phi, theta, thrust = invert_commands(p.heli, ref_p, ref_v, ref_a, hpos, hvel, f_ff, v_air, s.heading)
         cmds = st.pack_commands(s.heading, theta, phi, thrust)
         if p.heli.lead.on:  # = CommandFilterInverse.__call__
             update_state(cmds, p.heli.lead.diff)
@@ -276,16 +304,34 @@ def loop_parts(sim: "Simulation", rec: "Recorder") -> LoopParts:
     time_buf = np.zeros(1)
     mj = MjState(np.uint64(m._address), np.uint64(d._address), time_buf, np.uint64(time_buf.ctypes.data), d.qpos, d.qvel,
                  d.ctrl, d.warning.number, int(idx.payload_qpos), int(idx.payload_qvel), sim.heli_q, sim.heli_v,
-                 i64(idx.servo_act), i64(idx.thrust_act), int(sim.n_sub), float(sim.dt_c))  # fmt: skip
+                 i64(idx.servo_act), i64(idx.thrust_act), int(sim.n_sub), float(sim.dt_c), d.act, d.qacc, sim.rotor_q,
+                 sim.thrust_actadr)  # fmt: skip
     s = sc.stability
     step = StepState(sim.desired_frame, sim.measured_feedforward, bool(sim.noise_on), sim.noise_std, float(s.max_pos_err_m),
                      float(s.max_att_err_deg), sim.g, float(sc.cable.length_m), float(sim.k), sim.heading,
                      sim.hook_wind_heli_ned, sim.cmd_force_ned, sim.has_cmd_force)  # fmt: skip
-    a = sim.allocator
+    if sim.li2014:
+        soft, cone = sim.allocator.soft, sim.allocator.kernel_state()
+    else:
+        soft, cone = sim.allocator, _placeholder_cone(sim)
     rcg = sim.rcg_diff.kernel_state() if sim.rcg_diff is not None else _disabled_rates(sim.n)
     return LoopParts(mj, step, sim.hook.kernel_state(d), sim.wind.kernel_state(), int(sim.trajectory.kind), sim.trajectory.params,
-                     sim.payload_ctrl.kernel_state(), a.cable_angle_rad == sim.alpha, a.kernel_state(), rcg,
-                     sim.heli_ctrl.kernel_state(), sim.cmd_noise.kernel_state(), rec.kernel_state())  # fmt: skip
+                     sim.payload_ctrl.kernel_state(), (not sim.li2014) and soft.cable_angle_rad == sim.alpha, soft.kernel_state(),
+                     rcg, sim.inversion.kernel_state(with_lead=not sim.li2014), sim.cmd_noise.kernel_state(), rec.kernel_state(),
+                     sim.li2014, cone, np.full(sim.n, float(sim.alpha)), sim.li_formation.kernel_state(),
+                     sim.incremental.kernel_state())  # fmt: skip
+
+
+_PLACEHOLDER_CONES: dict = {}
+
+
+def _placeholder_cone(sim: "Simulation"):
+    """A ConeState of the right types for a design that does not use it (never called):
+    one per number of cables, built once."""
+    n = sim.n
+    if n not in _PLACEHOLDER_CONES:
+        _PLACEHOLDER_CONES[n] = ConeAllocator(sim.g).kernel_state()
+    return _PLACEHOLDER_CONES[n]
 
 
 def _disabled_rates(n: int):

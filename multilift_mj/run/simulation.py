@@ -25,6 +25,7 @@ Python loop.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import signal
 import threading
@@ -40,7 +41,11 @@ from multilift_mj.config import Scenario
 from multilift_mj.control.allocation import CableForceAllocator
 from multilift_mj.control.filters import FilteredDerivative
 from multilift_mj.control.formation import HelicopterReference, cable_geometry
+from multilift_mj.control.cone import ConeAllocator
 from multilift_mj.control.helicopter import HelicopterController
+from multilift_mj.control.incremental import IncrementalInversion
+from multilift_mj.control.li2014_design import design_gains
+from multilift_mj.control.li2014_formation import MeasuredFormation
 from multilift_mj.control.payload import PayloadCommand, PayloadController, PayloadState
 from multilift_mj.control.trajectory import DesiredState, make_trajectory
 from multilift_mj.geometry import attachment_points
@@ -106,9 +111,24 @@ class Simulation:
         self.wind = make_wind(sc, int(wind_ss.generate_state(1)[0]))
         self.noise_rng = np.random.default_rng(noise_ss)
         self.cmd_noise = NormalBlocks(self.noise_rng, 4 * self.n, hold_steps=sc.noise.hold_steps(self.dt_c))
-        self.payload_ctrl = PayloadController(self.mass, self.J, sc.control, self.dt_c)
-        self.allocator = CableForceAllocator(self.g, allocator_settings(sc))
-        self.heli_ctrl = HelicopterController(self.n, sc.control, dt=self.dt_c)
+        self.design = sc.control.design
+        self.li2014 = self.design == "li2014"
+        settings = allocator_settings(sc)
+        # Both designs' components exist (the compiled loop carries both states); each
+        # layer attribute is the one this design flies.
+        self.inversion = HelicopterController(self.n, sc.control, dt=self.dt_c)
+        li = design_gains()  # the li2014 gains: its design rule (control/li2014_design.py)
+        self.incremental = IncrementalInversion(self.n, li.incremental, max_tilt_deg=sc.control.heli_max_tilt_deg)
+        self.li_formation = MeasuredFormation(self.g, sc.cable.length_m, self.k, self.dt_c)
+        if self.li2014:
+            top_cfg = dataclasses.replace(sc.control, **li.control_overrides())
+            self.payload_ctrl = PayloadController(self.mass, self.J, top_cfg, self.dt_c)
+            self.allocator = ConeAllocator(self.g, settings)
+            self.heli_ctrl = self.incremental
+        else:
+            self.payload_ctrl = PayloadController(self.mass, self.J, sc.control, self.dt_c)
+            self.allocator = CableForceAllocator(self.g, settings)
+            self.heli_ctrl = self.inversion
         self.init = equilibrium(self.trajectory.sample(0.0), self.wind.mean_ned, self.aero, self.mass, self.payload_ctrl,
                                 self.allocator, self.g, sc.cable.length_m, self.k, self.alpha)  # fmt: skip
         self.spec = build_spec(sc, self.init)
@@ -120,15 +140,17 @@ class Simulation:
         self.heading = np.full(self.n, self.init.heli_euler[0, 2])
         self.heli_q = np.ascontiguousarray(self.idx.heli_qpos[:, None] + np.arange(3), dtype=np.int64)
         self.heli_v = np.ascontiguousarray(self.idx.heli_qvel[:, None] + np.arange(3), dtype=np.int64)
+        self.rotor_q = np.ascontiguousarray(self.idx.rotor_qpos, dtype=np.int64)
+        self.thrust_actadr = np.ascontiguousarray(self.idx.thrust_actadr, dtype=np.int64)
         self._qpos, self._qvel = self.data.qpos, self.data.qvel  # views, valid for the data's life
         tau = sc.control.formation_rate_tau_s
-        self.rcg_diff = FilteredDerivative((self.n, 3), self.dt_c, tau) if tau > 0 else None
+        self.rcg_diff = FilteredDerivative((self.n, 3), self.dt_c, tau) if tau > 0 and not self.li2014 else None
         #: The wind the helicopters' drag sees this control step (N, 3) NED.
         self.hook_wind_heli_ned = np.zeros((self.n, 3))
         # Commanded cable forces (NED) of the previous step, for the "commanded" feed-forward.
         self.cmd_force_ned = np.zeros((self.n, 3))
         self.has_cmd_force = np.zeros(1, dtype=np.bool_)
-        self.desired_frame = sc.control.formation_reference == "desired"
+        self.desired_frame = sc.control.formation_reference == "desired" and not self.li2014
         self.measured_feedforward = sc.control.cable_force_feedforward == "measured"
         self.noise_on = sc.noise.enabled
         self.noise_std = command_noise_std(sc)
@@ -192,17 +214,27 @@ class Simulation:
         self.payload_ctrl.hold_integrators = not res.feasible
         p = obs.payload
         R_frame = self.allocation_frame(des, obs)
-        r_cg = cable_geometry(res.forces_body, self.g, self.sc.cable.length_m, self.k)[0]
-        rate, racc = self.formation_rates(r_cg)
-        ref_p, ref_v, ref_a = st.formation_references(self.desired_frame, r_cg, des.pos, des.vel, des.acc, des.euler, des.euler_rate,
-                                                      des.euler_acc, R_frame, p.pos, p.vel, p.omega, cmd.acc_ned, cmd.omega_dot_body, rate, racc)  # fmt: skip
+        if self.li2014:  # eqs 2.18–2.22 around the measured state, the commanded accelerations
+            ref = self.li_formation.update(res.forces_body, p.pos, p.vel, p.R, p.omega, cmd.acc_ned, cmd.omega_dot_body)
+            ref_p, ref_v, ref_a, r_cg = ref.pos, ref.vel, ref.acc, ref.r_cg_body
+        else:
+            r_cg = cable_geometry(res.forces_body, self.g, self.sc.cable.length_m, self.k)[0]
+            rate, racc = self.formation_rates(r_cg)
+            ref_p, ref_v, ref_a = st.formation_references(self.desired_frame, r_cg, des.pos, des.vel, des.acc, des.euler, des.euler_rate,
+                                                          des.euler_acc, R_frame, p.pos, p.vel, p.omega, cmd.acc_ned, cmd.omega_dot_body, rate, racc)  # fmt: skip
         st.hold_heading(des.vel, self.heading)
         v_air = obs.heli_vel - self.hook_wind_heli_ned
         f_ff = st.cable_feedforward(self.measured_feedforward, self.has_cmd_force, obs.cable_force_ned, self.cmd_force_ned)
         st.store_commanded_forces(res.forces_body, R_frame, self.cmd_force_ned, self.has_cmd_force)
-        hc = self.heli_ctrl.update(ref_p, ref_v, ref_a, obs.heli_pos, obs.heli_vel, f_ff, v_air, self.heading)
+        if self.li2014:  # the incremental inversion at the filtered state, with the measured acceleration
+            d = self.data
+            filtered = st.filtered_commands(d.qpos, d.act, self.rotor_q, self.thrust_actadr)
+            acc = st.helicopter_acceleration(d.qacc, self.heli_v)
+            hc = self.heli_ctrl.update(ref_p, ref_v, ref_a, obs.heli_pos, obs.heli_vel, f_ff, v_air, self.heading, filtered, acc)
+        else:
+            hc = self.heli_ctrl.update(ref_p, ref_v, ref_a, obs.heli_pos, obs.heli_vel, f_ff, v_air, self.heading)
         cmds = st.pack_commands(hc.psi, hc.theta, hc.phi, hc.thrust)
-        if self.heli_ctrl.lead is not None:
+        if getattr(self.heli_ctrl, "lead", None) is not None:
             cmds = self.heli_ctrl.lead(cmds)
         if self.noise_on:
             self.cmd_noise.ensure()

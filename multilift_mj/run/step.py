@@ -266,3 +266,31 @@ def write_controls(ctrl, servo_act, thrust_act, cmds):
         for j in range(3):
             ctrl[servo_act[i, j]] = cmds[i, j]
         ctrl[thrust_act[i]] = cmds[i, 3]
+
+
+@njit
+def filtered_commands(qpos, act, rotor_qpos, thrust_actadr):
+    """The command filters' outputs (N, 4) (ψ_c, θ_c, φ_c, T_c): the rotor's yaw, pitch and
+    roll hinge angles (the NED 3-2-1 Euler angles, see `model`) and the thrust actuator's
+    activation (its first-order filter state)."""
+    n = rotor_qpos.shape[0]
+    out = np.empty((n, 4))
+    for i in range(n):
+        for j in range(3):
+            out[i, j] = qpos[rotor_qpos[i] + j]
+        out[i, 3] = act[thrust_actadr[i]]
+    return out
+
+
+@njit
+def helicopter_acceleration(qacc, heli_v):
+    """Measured helicopter accelerations (N, 3) NED: the slide joints' qacc of the last
+    physics step (MuJoCo world → NED)."""
+    n = heli_v.shape[0]
+    a_mj = np.empty((n, 3))
+    for i in range(n):
+        for j in range(3):
+            a_mj[i, j] = qacc[heli_v[i, j]]
+    out = np.empty((n, 3))
+    frames.ned_to_mj_into(a_mj, out)  # D is an involution: MuJoCo → NED
+    return out

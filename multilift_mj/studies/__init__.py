@@ -1,4 +1,5 @@
-"""Studies that write CSV / PNG / JSON into a folder (``multilift analyze``, ``multilift wind``).
+"""Studies that write CSV / PNG / JSON into a folder (``multilift analyze``, ``multilift wind``,
+``multilift study``).
 
 * `multilift_mj.studies.geometry` — conditioning of the least-norm allocation over
   the attachment geometry (``analyze geometry``).
@@ -8,6 +9,10 @@
   frequency response (``analyze moment-response``).
 * `multilift_mj.studies.wind_spectrum` — a Dryden gust series against its PSD
   (``multilift wind``).
+* `multilift_mj.studies.li2014` — the source study's experiments per controller
+  design beside its published values (``multilift study li2014``); the comparison
+  in `li2014_compare`, report.md and the figures in `li2014_report`. Not re-exported
+  here: import the module.
 
 The names below are re-exported lazily (on first access): the geometry and
 controllability studies import matplotlib, the moment response the simulator.

@@ -50,8 +50,8 @@ from typing import Any, Iterator
 import numpy as np
 
 from multilift_mj import storage, toml_text
-from multilift_mj.sweep import records
 from multilift_mj.config import ConfigError
+from multilift_mj.sweep import records
 from multilift_mj.sweep.plan import FAIL_ENV, SEED_RULE, RunTask, SweepPlan, _jsonable, plan_sweep, task_scenario
 from multilift_mj.sweep.report import build_tables, result_rows, write_heatmaps, write_results_csv
 

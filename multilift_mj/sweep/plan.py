@@ -37,6 +37,8 @@ from multilift_mj.config import (
 
 FAIL_ENV = "MULTILIFT_SWEEP_FAIL_RUN"
 CRASH_ENV = "MULTILIFT_SWEEP_CRASH_RUN"
+#: Most runs in one sweep (the plan is built in memory; 1400 is the full study).
+MAX_RUNS = 1_000_000
 #: The seeding rule, stated in the manifest.
 SEED_RULE = "numpy.random.SeedSequence([scenario seed, cell, replicate]).generate_state(1)[0]"
 
@@ -240,6 +242,9 @@ def plan_sweep(
         norm[key] = out
 
     keys = list(norm)
+    n_cells = int(np.prod([len(v) for v in norm.values()], dtype=float)) if norm else 1
+    if n_cells * n_seeds > MAX_RUNS:
+        raise ConfigError(f"--seeds = {n_seeds} over {n_cells} grid cells: {n_cells * n_seeds:.3g} runs, at most {MAX_RUNS:g} in one sweep")
     cells = [dict(zip(keys, combo)) for combo in itertools.product(*norm.values())]
 
     fail_ids, crash_ids = _hook_ids(FAIL_ENV), _hook_ids(CRASH_ENV)

@@ -15,6 +15,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from multilift_mj.control.linalg import skipping_cholesky, solve_selected
 from multilift_mj.jit import njit
 
 #: Per-call state of the allocator kept in one int array (`AllocatorKernelState.flags`),
@@ -310,34 +311,9 @@ def _try_active_set(w, a) -> bool:
     # checked like every other row below.
     L = np.zeros((m, m))
     sel = np.empty(m, dtype=np.int64)
-    k = 0
-    for q in range(m):
-        for p in range(k):
-            t = S[sel[p], q]
-            for r in range(p):
-                t -= L[p, r] * L[k, r]
-            L[k, p] = t / L[p, p]
-        d = S[q, q]
-        for r in range(k):
-            d -= L[k, r] * L[k, r]
-        if d > 1e-10 * S[q, q] and d > 0.0:
-            L[k, k] = math.sqrt(d)
-            sel[k] = q
-            k += 1
-        else:
-            for r in range(k):
-                L[k, r] = 0.0
+    k = skipping_cholesky(S, m, L, sel, 1e-10)
     lam = np.empty(k)
-    for p in range(k):  # L L^T λ = (C_A f0 − u_A)[sel]
-        t = rhs_l[sel[p], 0]
-        for r in range(p):
-            t -= L[p, r] * lam[r]
-        lam[p] = t / L[p, p]
-    for p in range(k - 1, -1, -1):
-        t = lam[p]
-        for r in range(p + 1, k):
-            t -= L[r, p] * lam[r]
-        lam[p] = t / L[p, p]
+    solve_selected(L, k, rhs_l[:, 0], sel, lam)  # L L^T λ = (C_A f0 − u_A)[sel]
     for p in range(k):
         if lam[p] < -_KKT_TOL:
             return False
