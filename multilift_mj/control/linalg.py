@@ -45,3 +45,42 @@ def solve_selected(L, k, b, sel, out):
         for r in range(p + 1, k):
             t -= L[r, p] * out[r]
         out[p] = t / L[p, p]
+
+
+@njit
+def cholesky(H, L):
+    """L Lᵀ = H (lower L written in place, upper triangle zeroed); False if H is not
+    positive definite."""
+    n = H.shape[0]
+    for j in range(n):
+        s = H[j, j]
+        for k in range(j):
+            s -= L[j, k] * L[j, k]
+        if not s > 0.0:
+            return False
+        d = math.sqrt(s)
+        L[j, j] = d
+        for i in range(j + 1, n):
+            t = H[i, j]
+            for k in range(j):
+                t -= L[i, k] * L[j, k]
+            L[i, j] = t / d
+        for i in range(j):
+            L[i, j] = 0.0
+    return True
+
+
+@njit
+def cholesky_solve(L, b, x):
+    """x = (L Lᵀ)⁻¹ b for the factor of `cholesky` (b and x may be column views)."""
+    n = L.shape[0]
+    for i in range(n):
+        t = b[i]
+        for k in range(i):
+            t -= L[i, k] * x[k]
+        x[i] = t / L[i, i]
+    for i in range(n - 1, -1, -1):
+        t = x[i]
+        for k in range(i + 1, n):
+            t -= L[k, i] * x[k]
+        x[i] = t / L[i, i]

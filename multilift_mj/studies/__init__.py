@@ -20,8 +20,7 @@ controllability studies import matplotlib, the moment response the simulator.
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
+from multilift_mj.lazy import lazy_exports
 
 #: name → submodule that defines it.
 _EXPORTS = {
@@ -66,14 +65,5 @@ _EXPORTS = {
 __all__ = list(_EXPORTS)
 
 
-def __getattr__(name: str) -> Any:
-    module = _EXPORTS.get(name)
-    if module is None:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(importlib.import_module(f"{__name__}.{module}"), name)
-    globals()[name] = value
-    return value
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS, globals())
 
-
-def __dir__() -> list[str]:
-    return sorted({*globals(), *_EXPORTS})

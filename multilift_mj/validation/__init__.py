@@ -14,8 +14,7 @@ The names below are re-exported lazily (on first access), so that importing
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
+from multilift_mj.lazy import lazy_exports
 
 #: name → submodule that defines it.
 _EXPORTS = {
@@ -47,14 +46,5 @@ _TEST_HELPERS = {
 __all__ = ["reference", *_EXPORTS]
 
 
-def __getattr__(name: str) -> Any:
-    module = _EXPORTS.get(name) or _TEST_HELPERS.get(name)
-    if module is None:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(importlib.import_module(f"{__name__}.{module}"), name)
-    globals()[name] = value
-    return value
+__getattr__, __dir__ = lazy_exports(__name__, {**_EXPORTS, **_TEST_HELPERS}, globals(), listed=_EXPORTS)
 
-
-def __dir__() -> list[str]:
-    return sorted({*globals(), *_EXPORTS})

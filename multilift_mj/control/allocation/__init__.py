@@ -23,8 +23,9 @@ qpsolvers.
 
 from __future__ import annotations
 
-import importlib
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
+
+from multilift_mj.lazy import lazy_exports
 
 if TYPE_CHECKING:
     from multilift_mj.control.allocation.allocator import AllocationResult, AllocationStatus, CableForceAllocator
@@ -61,14 +62,5 @@ __all__ = [
 ]
 
 
-def __getattr__(name: str) -> Any:
-    module = _EXPORTS.get(name)
-    if module is None:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(importlib.import_module(f"{__name__}.{module}"), name)
-    globals()[name] = value  # later look-ups skip this function
-    return value
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS, globals())  # later look-ups skip __getattr__
 
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(_EXPORTS))

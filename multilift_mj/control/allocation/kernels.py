@@ -15,7 +15,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from multilift_mj.control.linalg import skipping_cholesky, solve_selected
+from multilift_mj.control.linalg import cholesky, cholesky_solve, skipping_cholesky, solve_selected
 from multilift_mj.jit import njit
 
 #: Per-call state of the allocator kept in one int array (`AllocatorKernelState.flags`),
@@ -79,32 +79,10 @@ def _cholesky_solve(H, Bm, X):
     (X untouched) if H is not positive definite."""
     n = H.shape[0]
     L = np.zeros((n, n))
-    for j in range(n):
-        s = H[j, j]
-        for k in range(j):
-            s -= L[j, k] * L[j, k]
-        if not s > 0.0:
-            return False
-        d = math.sqrt(s)
-        L[j, j] = d
-        for i in range(j + 1, n):
-            t = H[i, j]
-            for k in range(j):
-                t -= L[i, k] * L[j, k]
-            L[i, j] = t / d
-    kc = Bm.shape[1]
-    Y = np.empty((n, kc))
-    for c in range(kc):
-        for i in range(n):
-            t = Bm[i, c]
-            for k in range(i):
-                t -= L[i, k] * Y[k, c]
-            Y[i, c] = t / L[i, i]
-        for i in range(n - 1, -1, -1):
-            t = Y[i, c]
-            for k in range(i + 1, n):
-                t -= L[k, i] * X[k, c]
-            X[i, c] = t / L[i, i]
+    if not cholesky(H, L):
+        return False
+    for c in range(Bm.shape[1]):
+        cholesky_solve(L, Bm[:, c], X[:, c])
     return True
 
 

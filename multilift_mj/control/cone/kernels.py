@@ -10,7 +10,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from multilift_mj.control.linalg import skipping_cholesky, solve_selected
+from multilift_mj.control.linalg import cholesky, cholesky_solve, skipping_cholesky, solve_selected
 from multilift_mj.jit import njit
 
 # Margin (units of T_max) between the tension limits and the rows (as the soft allocator).
@@ -150,44 +150,6 @@ def _set_angles(st, alpha):
 
 
 @njit
-def _cholesky(H, L):
-    """L Lᵀ = H (lower L written in place); False if H is not positive definite."""
-    n = H.shape[0]
-    for j in range(n):
-        s = H[j, j]
-        for k in range(j):
-            s -= L[j, k] * L[j, k]
-        if not s > 0.0:
-            return False
-        d = math.sqrt(s)
-        L[j, j] = d
-        for i in range(j + 1, n):
-            t = H[i, j]
-            for k in range(j):
-                t -= L[i, k] * L[j, k]
-            L[i, j] = t / d
-        for i in range(j):
-            L[i, j] = 0.0
-    return True
-
-
-@njit
-def _chol_solve(L, b, x):
-    """x = (L Lᵀ)⁻¹ b."""
-    n = L.shape[0]
-    for i in range(n):
-        t = b[i]
-        for k in range(i):
-            t -= L[i, k] * x[k]
-        x[i] = t / L[i, i]
-    for i in range(n - 1, -1, -1):
-        t = x[i]
-        for k in range(i + 1, n):
-            t -= L[k, i] * x[k]
-        x[i] = t / L[i, i]
-
-
-@njit
 def _forces(null, F_ln, f, F):
     """F = F_LN + Ñ f."""
     for r in range(F.shape[0]):
@@ -274,7 +236,7 @@ def _linearise(st, nws):
             pf = st.pblk[i, r, 0] * fx + st.pblk[i, r, 1] * fy + st.pblk[i, r, 2] * fz
             for c in range(nf):
                 wk.grad[c] += null[3 * i + r, c] * pf
-    if not _cholesky(H, wk.Lc):
+    if not cholesky(H, wk.Lc):
         # Gauss–Newton: drop the constraint curvature (h0 ≥ I: positive definite).
         for a in range(nf):
             for b in range(nf):
@@ -284,7 +246,7 @@ def _linearise(st, nws):
                 H[a, b] = t
         for i in range(n):
             wk.curv[i] = 0.0
-        _cholesky(H, wk.Lc)
+        cholesky(H, wk.Lc)
     # Inequality rows (≤ form, in Δf), after the N cone rows.
     for i in range(n):
         lo, up = n + i, 2 * n + i
@@ -348,7 +310,7 @@ def _solve_working_set(st, nws_in):
     y0, tmp, col = wk.y0, wk.tmp, wk.col
     for c in range(nf):
         col[c] = -wk.grad[c]
-    _chol_solve(wk.Lc, col, y0)
+    cholesky_solve(wk.Lc, col, y0)
     rows, Y, S, L, t, sel, lam_s = wk.rows, wk.Y, wk.S, wk.Ls, wk.ts, wk.sel, wk.lam_s
     for _ in range(st.max_ws + 1):
         m = n + nws
@@ -359,7 +321,7 @@ def _solve_working_set(st, nws_in):
         for q in range(m):
             for c in range(nf):
                 col[c] = wk.E[rows[q], c]
-            _chol_solve(wk.Lc, col, tmp)
+            cholesky_solve(wk.Lc, col, tmp)
             for c in range(nf):
                 Y[c, q] = tmp[c]
         for p in range(m):
