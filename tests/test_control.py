@@ -231,3 +231,14 @@ def test_step_gust_sets_in_at_its_time_and_is_rejected():
     e = np.linalg.norm(ts["payload_pos"] - ts["payload_pos_des"], axis=1)
     assert r.summary["stability_code"] == 0.0 and e.max() < 0.5
     assert e[t > 75.0].max() < 1.5 * e[t < 20.0].max() + 0.02
+
+
+def test_step_gust_keys_are_validated():
+    import pytest
+
+    from multilift_mj.config import ConfigError, load_scenario
+
+    for bad, key in (({"wind.gust_start_s": 500.0}, "wind.gust_start_s"), ({"wind.gust_speed_mps": -1.0}, "wind.gust_speed_mps"),
+                     ({"wind.gust_from_deg": 400.0}, "wind.gust_from_deg")):  # fmt: skip
+        with pytest.raises(ConfigError, match=key):
+            load_scenario("step_gust_4heli", bad)
