@@ -72,6 +72,24 @@ def _visual(geom: mujoco.MjsGeom, rgba: tuple[float, float, float, float], group
     geom.mass = 0.0
 
 
+def model_key(sc: Scenario) -> tuple:
+    """Everything of a scenario that `build_spec` reads besides the initial state: two
+    scenarios with equal keys compile to the same model up to keyframe 'init', so a
+    built model can be reused by setting the keyframe (`Simulation.reset`).
+    tests/test_reset.py checks that the other sections leave the model unchanged."""
+    return (sc.scenario.name, sc.sim.physics_dt_s, sc.helicopters.count, sc.payload, sc.cable, sc.trajectory)
+
+
+def set_initial_state(spec: mujoco.MjSpec, m: mujoco.MjModel, sc: Scenario, init: InitialState) -> None:
+    """Write an initial state into keyframe 'init' of a built spec and its compiled model."""
+    qpos, act, ctrl = initial_vectors(sc, init)
+    key = spec.key("init")
+    key.qpos, key.act, key.ctrl = qpos, act, ctrl
+    k = m.key("init")
+    k.qpos[:], k.act[:], k.ctrl[:] = qpos, act, ctrl
+    k.time[:] = 0.0
+
+
 def build_spec(sc: Scenario, init: InitialState) -> mujoco.MjSpec:
     """The scenario's MjSpec with its initial state as keyframe 'init' (and in qpos0 of bodies)."""
     n = sc.helicopters.count

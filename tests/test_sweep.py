@@ -232,6 +232,21 @@ def test_parallel_sweep_writes_every_output(parallel):
         assert (r.out_dir / f"heatmap_{stem}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+def test_sweep_records_equal_standalone_runs_from_their_seeds(parallel):
+    """Workers reset kept simulations (`run.reuse`): every record equals a fresh build of
+    its task's scenario and seed, bit for bit (JSON round trip of the summary)."""
+    from multilift_mj.run import run_scenario
+    from multilift_mj.sweep.plan import task_scenario
+
+    plan = plan_sweep(SCENARIO, grid=GRID, seeds=SEEDS, overrides=OVERRIDES)
+    for task in plan.tasks:
+        rec = json.loads((parallel.out_dir / "runs" / f"{task.run_id}.json").read_text())
+        fresh = run_scenario(task_scenario(task), seed=task.seed).summary
+        fresh = json.loads(json.dumps({k: v for k, v in fresh.items() if k not in ("config", "wall_time_s", "realtime_factor")}))
+        got = {k: v for k, v in rec["summary"].items() if k not in ("wall_time_s", "realtime_factor")}
+        assert got == fresh, task.run_id
+
+
 def _columns(rows, cols):
     return [[row[c] for c in cols] for row in rows]
 

@@ -194,6 +194,10 @@ def _regular_axis(values: np.ndarray, lo: float, hi: float, name: str, path: Pat
     return axis, step
 
 
+#: Tables read by `ContainerAero.from_csv`, by (absolute path, mtime_ns, size).
+_TABLES: dict[tuple[str, int, int], "ContainerAero"] = {}
+
+
 class ContainerAero:
     """Container force/moment from a regular (α, β) coefficient grid, bilinear.
 
@@ -234,11 +238,26 @@ class ContainerAero:
     def from_csv(cls, path: str | os.PathLike[str]) -> ContainerAero:
         """Load a coefficient table (format in the file header / multilift_mj/data/aero/README.md).
 
+        A table is read once per process for each (file, modification time, size): a
+        table is never changed after it is built, so runs share it (a sweep worker
+        builds hundreds of simulations; parsing the shipped table costs ~13 ms).
+
         Raises:
             FileNotFoundError: no such file.
             ValueError: malformed table — the message names the file and the problem.
         """
-        path = Path(path)
+        st = os.stat(path)
+        key = (os.path.abspath(path), st.st_mtime_ns, st.st_size)
+        table = _TABLES.get(key)
+        if table is None:
+            table = cls._read_csv(Path(path))
+            if len(_TABLES) >= 8:
+                _TABLES.pop(next(iter(_TABLES)))
+            _TABLES[key] = table
+        return table
+
+    @classmethod
+    def _read_csv(cls, path: Path) -> ContainerAero:
         header: list[str] | None = None
         rows: list[list[float]] = []
         with open(path, encoding="utf-8") as fh:

@@ -49,7 +49,7 @@ from multilift_mj.control.li2014_formation import MeasuredFormation
 from multilift_mj.control.payload import PayloadCommand, PayloadController, PayloadState
 from multilift_mj.control.trajectory import DesiredState, make_trajectory
 from multilift_mj.geometry import attachment_points
-from multilift_mj.model import ModelIndex, build_spec
+from multilift_mj.model import ModelIndex, build_spec, model_key, set_initial_state
 from multilift_mj.physics.hooks import ForceHook
 from multilift_mj.run import step as st
 from multilift_mj.run.assembly import allocator_settings, command_noise_std, equilibrium, make_aero, make_wind
@@ -91,9 +91,24 @@ class Simulation:
             raise ValueError(f"loop = {loop!r}: must be one of {', '.join(LOOPS)}")
         if probe is not None and loop == "compiled":
             raise ValueError("a StepProbe needs the Python loop (loop='python' or 'auto')")
-        self.sc = sc
         self.loop = loop
         self.probe = probe
+        self._model_key: tuple | None = None
+        self._setup(sc, seed)
+
+    def reset(self, seed: int | None = None, scenario: Scenario | None = None) -> "Simulation":
+        """Return to the state of a fresh `Simulation(scenario, seed)` (default: this
+        scenario; seed None = the scenario's `sim.seed`), bit for bit.
+
+        Every component is rebuilt (they are cheap); the MuJoCo model and data are kept
+        when the new scenario compiles to the same model up to its initial state
+        (`model.model_key`: same N, payload, cables, trajectory, physics step), else
+        rebuilt too. Sweep workers and RL environments reset instead of rebuilding."""
+        self._setup(self.sc if scenario is None else scenario, seed)
+        return self
+
+    def _setup(self, sc: Scenario, seed: int | None) -> None:
+        self.sc = sc
         self.seed = sc.sim.seed if seed is None else int(seed)
         ss = np.random.SeedSequence(self.seed)
         wind_ss, noise_ss = ss.spawn(2)
@@ -131,18 +146,15 @@ class Simulation:
             self.heli_ctrl = self.inversion
         self.init = equilibrium(self.trajectory.sample(0.0), self.wind.mean_ned, self.aero, self.mass, self.payload_ctrl,
                                 self.allocator, self.g, sc.cable.length_m, self.k, self.alpha)  # fmt: skip
-        self.spec = build_spec(sc, self.init)
-        self.model = self.spec.compile()
-        self.data = mujoco.MjData(self.model)
-        self.idx = ModelIndex.resolve(self.model)
+        key = model_key(sc)
+        if key == self._model_key:  # the same model up to its initial state: keep it
+            self.spec = self.spec.copy()  # an earlier RunResult keeps the spec it ran
+            set_initial_state(self.spec, self.model, sc, self.init)
+        else:
+            self._build_model(sc, key)
         mujoco.mj_resetDataKeyframe(self.model, self.data, 0)
         self.hook = ForceHook(self.model, self.idx, sc.cable.length_m, self.k, self.c, self.aero, heli_drag=True)
         self.heading = np.full(self.n, self.init.heli_euler[0, 2])
-        self.heli_q = np.ascontiguousarray(self.idx.heli_qpos[:, None] + np.arange(3), dtype=np.int64)
-        self.heli_v = np.ascontiguousarray(self.idx.heli_qvel[:, None] + np.arange(3), dtype=np.int64)
-        self.rotor_q = np.ascontiguousarray(self.idx.rotor_qpos, dtype=np.int64)
-        self.thrust_actadr = np.ascontiguousarray(self.idx.thrust_actadr, dtype=np.int64)
-        self._qpos, self._qvel = self.data.qpos, self.data.qvel  # views, valid for the data's life
         tau = sc.control.formation_rate_tau_s
         self.rcg_diff = FilteredDerivative((self.n, 3), self.dt_c, tau) if tau > 0 and not self.li2014 else None
         #: The wind the helicopters' drag sees this control step (N, 3) NED.
@@ -156,6 +168,18 @@ class Simulation:
         self.noise_std = command_noise_std(sc)
         self.stop_requested = False
         self.fallback_steps = 0
+
+    def _build_model(self, sc: Scenario, key: tuple) -> None:
+        self.spec = build_spec(sc, self.init)
+        self.model = self.spec.compile()
+        self.data = mujoco.MjData(self.model)
+        self.idx = ModelIndex.resolve(self.model)
+        self.heli_q = np.ascontiguousarray(self.idx.heli_qpos[:, None] + np.arange(3), dtype=np.int64)
+        self.heli_v = np.ascontiguousarray(self.idx.heli_qvel[:, None] + np.arange(3), dtype=np.int64)
+        self.rotor_q = np.ascontiguousarray(self.idx.rotor_qpos, dtype=np.int64)
+        self.thrust_actadr = np.ascontiguousarray(self.idx.thrust_actadr, dtype=np.int64)
+        self._qpos, self._qvel = self.data.qpos, self.data.qvel  # views, valid for the data's life
+        self._model_key = key
 
     # --- observation ---------------------------------------------------------
     def observe_state(self) -> tuple:

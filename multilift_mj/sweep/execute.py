@@ -120,7 +120,7 @@ def run_one(task: RunTask) -> dict[str, Any]:
     run is a result (status ok, stability_code 1). Writes nothing: the parent
     writes the run file.
     """
-    from multilift_mj.run import run_scenario
+    from multilift_mj.run.reuse import thread_cache
 
     t0 = time.perf_counter()
     rec = _base_record(task)
@@ -131,7 +131,7 @@ def run_one(task: RunTask) -> dict[str, Any]:
         if task.fail == "raise":
             raise RuntimeError(f"forced failure of {task.run_id} ({FAIL_ENV} test hook)")
         sc = task_scenario(task)
-        result = run_scenario(sc, seed=task.seed)
+        result = thread_cache().run(sc, task.seed)  # a kept simulation, reset: as if built afresh
         rec["summary"] = {k: v for k, v in result.summary.items() if k != "config"}
     except Exception as e:  # isolation: one bad run must not stop the sweep
         rec.update(status="failed", error=_error_text(e), traceback=traceback.format_exc(), summary={})

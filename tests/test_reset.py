@@ -1,0 +1,100 @@
+"""`Simulation.reset`: bit-identical to a fresh build (sweep workers and RL environments reuse
+one simulation; sweep rows are checked exactly against standalone runs from their seeds)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from multilift_mj.config import load_scenario
+from multilift_mj.model import build_spec, model_key, model_xml
+from multilift_mj.run import Simulation
+
+
+def _short(design: str = "anchored", **over):
+    sc = load_scenario("hover_mc_cable_angle")  # turbulence and command noise on: seeds matter
+    return sc.replace(**{"sim.duration_s": 6.0, "control.design": design, **over})
+
+
+def _same(a, b) -> None:
+    assert a.status == b.status
+    assert a.timeseries.keys() == b.timeseries.keys()
+    for k in a.timeseries:
+        np.testing.assert_array_equal(a.timeseries[k], b.timeseries[k], err_msg=k)
+    skip = {"wall_time_s", "realtime_factor"}
+    assert {k: v for k, v in a.summary.items() if k not in skip} == {k: v for k, v in b.summary.items() if k not in skip}
+    assert a.model_xml == b.model_xml
+
+
+@pytest.mark.parametrize("design", ["anchored", "li2014"])
+@pytest.mark.parametrize("loop", ["compiled", "python"])
+def test_reset_seed_equals_fresh_build(design, loop):
+    sc = _short(design)
+    sim = Simulation(sc, seed=3, loop=loop)
+    first = sim.run()
+    model = sim.model
+    again = sim.reset(seed=7).run()
+    assert sim.model is model  # the model was kept
+    _same(again, Simulation(sc, seed=7, loop=loop).run())
+    back = sim.reset(seed=3).run()
+    _same(back, first)
+    assert not np.array_equal(first.timeseries["payload_pos"], again.timeseries["payload_pos"])  # seeds differ
+
+
+def test_reset_to_other_scenario_reuses_model_when_it_can():
+    sc = _short()
+    sim = Simulation(sc, seed=1)
+    sim.run()
+    model = sim.model
+    # Wind, noise and gains do not change the model: kept, with a new initial state.
+    windy = sc.replace(**{"wind.speed_mps": 16.0, "control.pos_omega": 0.22})
+    _same(sim.reset(seed=5, scenario=windy).run(), Simulation(windy, seed=5).run())
+    assert sim.model is model
+    # A new cable angle moves the cameras (and the equilibrium): a new model.
+    steep = sc.replace(**{"cable.angle_deg": 33.0})
+    _same(sim.reset(seed=5, scenario=steep).run(), Simulation(steep, seed=5).run())
+    assert sim.model is not model
+    # A new team size: a new model with new index arrays.
+    six = sc.replace(**{"helicopters.count": 3})
+    _same(sim.reset(seed=2, scenario=six).run(), Simulation(six, seed=2).run())
+
+
+def test_earlier_result_keeps_its_model_xml():
+    sc = _short()
+    sim = Simulation(sc, seed=1)
+    first = sim.run()
+    sim.reset(seed=1, scenario=sc.replace(**{"wind.speed_mps": 4.0})).run()
+    assert first.model_xml == Simulation(sc, seed=1).run().model_xml
+
+
+@pytest.mark.parametrize(
+    "override",
+    [
+        {"wind.speed_mps": 17.0},
+        {"wind.turbulence": False},
+        {"noise.enabled": False},
+        {"sim.duration_s": 33.0},
+        {"sim.seed": 99},
+        {"control.design": "li2014"},
+        {"control.pos_omega": 0.3},
+        {"stability.max_pos_err_m": 3.0},
+        {"aero.enabled": False},
+    ],
+)
+def test_model_key_covers_what_the_model_reads(override):
+    """Sections outside `model_key` leave the compiled model unchanged (same initial state)."""
+    sc = _short()
+    other = sc.replace(**override)
+    init = Simulation(sc).init
+    assert model_key(other) == model_key(sc)
+    assert model_xml(build_spec(other, init)) == model_xml(build_spec(sc, init))
+
+
+@pytest.mark.parametrize("override", [{"cable.angle_deg": 30.0}, {"payload.mass_kg": 2500.0}, {"sim.physics_dt_s": 0.004},
+                                      {"cable.youngs_modulus_mpa": 30000.0}])  # fmt: skip
+def test_model_key_changes_with_the_model(override):
+    sc = _short()
+    other = sc.replace(**override)
+    init = Simulation(sc).init
+    assert model_key(other) != model_key(sc)
+    assert model_xml(build_spec(other, init)) != model_xml(build_spec(sc, init))
