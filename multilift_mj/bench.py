@@ -25,6 +25,7 @@ import os
 import platform
 import statistics
 import time
+from pathlib import Path
 from typing import Any
 
 import mujoco
@@ -100,6 +101,55 @@ def _reference_rtf(sc, seconds: float = 10.0) -> float:
     t0 = time.perf_counter()
     ref.rk4_integrate(p, x, seconds, h, commands, wind)
     return seconds / (time.perf_counter() - t0)
+
+
+def sweep_bench(runs: int = 140, workers: int = 2, quick: bool = False) -> dict[str, Any]:
+    """Sweep throughput on the cable-angle Monte Carlo grid (70 cells; `runs` is rounded
+    up to whole replicates of every cell, K runs), on `workers` local processes, against
+    the same K runs one after another in this warmed process.
+
+    sweep_overhead_ratio = sweep wall / (Σ single-run wall / W): what the sweep adds to
+    its runs (worker start-up, scheduling, records, results.csv, tables, heat maps);
+    sweep_floor_ratio = sweep wall / (K × physics-only wall of one run / W);
+    per_run_fixed_cost_s = (sweep wall × W − Σ single-run wall) / K. A single run is
+    `run_scenario(sc, seed)`: model build included."""
+    import tempfile
+
+    from multilift_mj.run import run_scenario
+    from multilift_mj.sweep import plan_sweep, run_sweep
+    from multilift_mj.sweep.plan import task_scenario
+
+    name = "hover_mc_cable_angle"
+    over = {"sim.duration_s": 30.0} if quick else {}
+    cells = len(plan_sweep(name, seeds=1, overrides=over).tasks)
+    plan = plan_sweep(name, seeds=max(1, math.ceil(runs / cells)), overrides=over)
+    scs = [task_scenario(t) for t in plan.tasks]
+    run_scenario(scs[0], seed=plan.tasks[0].seed)  # warm-up: numba loads the loop
+    serial = 0.0
+    for sc, t in zip(scs, plan.tasks):
+        t0 = time.perf_counter()
+        run_scenario(sc, seed=t.seed)
+        serial += time.perf_counter() - t0
+    phys = _physics_only(scs[0])
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        res = run_sweep(name, seeds=plan.seeds, overrides=over, workers=workers, out_dir=Path(tmp) / "sweep", progress=False)
+        wall = time.perf_counter() - t0
+    k = len(plan.tasks)
+    return {
+        "scenario": name,
+        "runs": k,
+        "workers": workers,
+        "sim_time_per_run_s": scs[0].sim.duration_s,
+        "sweep_wall_s": wall,
+        "single_run_wall_mean_s": serial / k,
+        "physics_only_wall_s": phys,
+        "sweep_overhead_ratio": wall / (serial / workers),
+        "sweep_floor_ratio": wall / (k * phys / workers),
+        "runs_per_s": k / wall,
+        "per_run_fixed_cost_s": (wall * workers - serial) / k,
+        "runs_ok": res.n_ok,
+    }
 
 
 def run_bench(repeats: int = 3, quick: bool = False) -> dict[str, Any]:
