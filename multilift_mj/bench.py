@@ -152,7 +152,9 @@ def sweep_bench(runs: int = 140, workers: int = 2, quick: bool = False) -> dict[
     }
 
 
-def run_bench(repeats: int = 3, quick: bool = False) -> dict[str, Any]:
+def run_bench(repeats: int = 3, quick: bool = False, sweep_runs: int = 140, workers: int = 2) -> dict[str, Any]:
+    """Every figure of the module docstring; `sweep` is `sweep_bench(sweep_runs, workers)`
+    (None with sweep_runs = 0)."""
     duration = 30.0 if quick else None
     base = load_scenario("transport_4heli")
     sc = base if duration is None else base.replace(**{"sim.duration_s": duration})
@@ -204,6 +206,7 @@ def run_bench(repeats: int = 3, quick: bool = False) -> dict[str, Any]:
     realtime = sim_s / wall_e2e
     overhead = (wall_e2e / sim_s) / (wall_phys / sc.sim.duration_s)
     phys_per_ctrl = wall_phys / (sc.sim.duration_s / sc.sim.control_dt_s)
+    sweep = sweep_bench(sweep_runs, workers, quick) if sweep_runs > 0 else None
     return {
         "realtime_factor": realtime,
         "physics_only_realtime_factor": sc.sim.duration_s / wall_phys,
@@ -216,11 +219,13 @@ def run_bench(repeats: int = 3, quick: bool = False) -> dict[str, Any]:
         "reference_realtime_factor": _reference_rtf(sc, 5.0 if quick else 20.0),
         "constrained_realtime_factor": constrained_rtf,
         "per_n": per_n,
+        "sweep": sweep,
         "targets_met": {
             "realtime_factor>=100": realtime >= 100.0,
             "overhead_ratio<=3": overhead <= 3.0,
             "allocation_us_median<=30": alloc_us <= 30.0,
             "per_n_no_worse_than_linear": all(v["cost_vs_linear_from_3"] <= 1.0 for v in per_n.values()),
+            "sweep_overhead_ratio<=1.15": None if sweep is None else sweep["sweep_overhead_ratio"] <= 1.15,
         },
         "sim_time_s": sim_s,
         "repeats": repeats,

@@ -395,7 +395,9 @@ def cmd_bench(a: argparse.Namespace) -> int:
     _out_file(a.out, "--out")
     from multilift_mj.bench import run_bench
 
-    res = run_bench(repeats=a.repeats, quick=a.quick)
+    if a.sweep_runs < 0 or not 1 <= a.workers <= 256:
+        raise UsageError(f"--sweep-runs = {a.sweep_runs}, --workers = {a.workers}: need runs >= 0 and 1 <= workers <= 256")
+    res = run_bench(repeats=a.repeats, quick=a.quick, sweep_runs=a.sweep_runs, workers=a.workers)
     text = json.dumps(res, indent=2)
     print(text)
     if a.out and a.out != "-":  # "-": standard output, where it went already
@@ -515,6 +517,8 @@ def _register_tools(sub: argparse._SubParsersAction) -> None:
     p.add_argument("-o", "--out", help="also write the JSON here")
     p.add_argument("--repeats", type=int, default=3, help="repeats per measurement (the median is reported)")
     p.add_argument("--quick", action="store_true", help="short runs (smoke test)")
+    p.add_argument("--sweep-runs", type=int, default=140, help="runs of the sweep section (cable-angle grid, whole replicates; 0 skips it)")
+    p.add_argument("--workers", type=int, default=2, help="local processes of the sweep section")
     p.set_defaults(func=cmd_bench)
 
 

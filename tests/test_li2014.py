@@ -664,3 +664,18 @@ def test_formation_is_exact_for_a_rigid_formation() -> None:
     r_cg = refs[1].r_cg_body
     T = np.linalg.norm(F, axis=1)
     assert np.allclose(np.linalg.norm(r_cg - g, axis=1), s.cable_length_m + T / s.cable_stiffness_N_per_m)
+
+
+def test_force_budget_of_the_hover_case() -> None:
+    """README (li2014 status): with the rule's payload crossover, the PID holds the 2000 kg
+    payload with m ω_p² ≈ 29.5 N/m, so 1 cm of coherent vertical tracking error by the four
+    helicopters (4 × 96.5 N × cos 37° ≈ 308 N) is worth ≈ 10.4 m of payload offset."""
+    from multilift_mj.control.li2014_design import analyze
+
+    b = analyze()["force_budget"]
+    w = design_gains().pos_omega
+    assert b["payload_loop_stiffness_N_per_m"] == pytest.approx(2000.0 * w * w, rel=1e-12)
+    assert b["payload_loop_stiffness_N_per_m"] == pytest.approx(29.5, abs=0.1)
+    assert b["tension_error_per_cm_of_tracking_N"] == pytest.approx(96.51, rel=1e-9)
+    assert b["vertical_force_per_cm_of_tracking_N"] == pytest.approx(4 * 96.51 * math.cos(math.radians(37.0)), rel=1e-12)
+    assert b["payload_offset_per_cm_of_tracking_m"] == pytest.approx(10.45, abs=0.01)

@@ -159,6 +159,8 @@ def test_other_commands_check_their_options(capsys, tmp_path):
     cases = [
         (["bench", "--repeats", "0"], ["--repeats = 0"]),
         (["bench", "--out", tmp_path], ["--out", "is a folder"]),
+        (["bench", "--sweep-runs", "-1"], ["--sweep-runs = -1"]),
+        (["bench", "--workers", "0"], ["--workers = 0"]),
         (["wind", "--dt", "inf"], ["--dt = inf"]),
         (["wind", "--duration", "nan"], ["--duration = nan"]),
         (["wind", "--W20", "-1"], ["--W20 = -1.0"]),
@@ -342,7 +344,7 @@ def test_dash_writes_text_to_stdout(capsys, monkeypatch):
     assert rc == 0 and out.startswith("<mujoco") and not Path("-").exists()
     import multilift_mj.bench
 
-    monkeypatch.setattr(multilift_mj.bench, "run_bench", lambda repeats, quick: {"targets_met": True})
+    monkeypatch.setattr(multilift_mj.bench, "run_bench", lambda repeats, quick, **kw: {"targets_met": True})
     rc, err, out = _cli(capsys, "bench", "-o", "-", "--repeats", "1")
     assert rc == 0 and json.loads(out) == {"targets_met": True} and not Path("-").exists()
 

@@ -56,7 +56,7 @@ from multilift_mj.constants import (
 )
 from multilift_mj.control.incremental import IncrementalGains, incremental_gains
 
-__all__ = ["Li2014Gains", "analyze", "bottom_loop", "bottom_step_response", "chain_loop", "design_gains", "loop_margins"]
+__all__ = ["Li2014Gains", "analyze", "bottom_loop", "bottom_step_response", "chain_loop", "design_gains", "force_budget", "loop_margins"]
 
 #: The command filters' common bandwidth, rad/s (SPEC §2.3: ω = 4 rad/s, 1/τ_T = 4 rad/s).
 FILTER_BANDWIDTH_RADPS = min(ATTITUDE_FILTER_OMEGA, 1.0 / THRUST_TIME_CONSTANT_S)
@@ -388,4 +388,24 @@ def analyze(
         },
         "bottom": {axis: bottom_loop(g.incremental, axis, dt) for axis in ("horizontal", "vertical")},
         "chain": chain,
+        "force_budget": force_budget(g, payload_mass_kg, n_cables, cable_angle_deg, cable_stiffness_N_per_m),
+    }
+
+
+def force_budget(g: Li2014Gains, payload_mass_kg: float, n_cables: int, cable_angle_deg: float, cable_stiffness_N_per_m: float) -> dict[str, float]:
+    """What centimetres of helicopter tracking cost in this design (README: li2014 status).
+
+    With the formation around the *measured* payload state nothing passive holds the
+    payload: a steady force error is held only by the payload PID, whose stiffness is
+    m ω_p² (position loop, N/m). A helicopter that errs by 1 cm along its cable changes
+    its tension by k · 1 cm; all N erring together move the payload, in steady state, by
+    N k cos α · 1 cm / (m ω_p²) vertically."""
+    stiffness = payload_mass_kg * g.pos_omega**2
+    per_cm = cable_stiffness_N_per_m * 0.01
+    vertical = n_cables * per_cm * math.cos(math.radians(cable_angle_deg))
+    return {
+        "payload_loop_stiffness_N_per_m": stiffness,
+        "tension_error_per_cm_of_tracking_N": per_cm,
+        "vertical_force_per_cm_of_tracking_N": vertical,
+        "payload_offset_per_cm_of_tracking_m": vertical / stiffness,
     }
