@@ -103,7 +103,7 @@ def _reference_rtf(sc, seconds: float = 10.0) -> float:
     return seconds / (time.perf_counter() - t0)
 
 
-def sweep_bench(runs: int = 140, workers: int = 2, quick: bool = False) -> dict[str, Any]:
+def sweep_bench(runs: int = 140, workers: int = 2, quick: bool = False, baseline_seeds: int | None = None) -> dict[str, Any]:
     """Sweep throughput on the cable-angle Monte Carlo grid (70 cells; `runs` is rounded
     up to whole replicates of every cell, K runs), on `workers` local processes, against
     the same K runs one after another in this warmed process.
@@ -112,7 +112,8 @@ def sweep_bench(runs: int = 140, workers: int = 2, quick: bool = False) -> dict[
     its runs (worker start-up, scheduling, records, results.csv, tables, heat maps);
     sweep_floor_ratio = sweep wall / (K × physics-only wall of one run / W);
     per_run_fixed_cost_s = (sweep wall × W − Σ single-run wall) / K. A single run is
-    `run_scenario(sc, seed)`: model build included."""
+    `run_scenario(sc, seed)`: model build included. baseline_seeds: time only that many
+    replicates of every cell serially and scale (for the 1400-run grid)."""
     import tempfile
 
     from multilift_mj.run import run_scenario
@@ -125,11 +126,15 @@ def sweep_bench(runs: int = 140, workers: int = 2, quick: bool = False) -> dict[
     plan = plan_sweep(name, seeds=max(1, math.ceil(runs / cells)), overrides=over)
     scs = [task_scenario(t) for t in plan.tasks]
     run_scenario(scs[0], seed=plan.tasks[0].seed)  # warm-up: numba loads the loop
+    # The serial baseline: the first `baseline_seeds` replicates of every cell (all of
+    # them by default), scaled to the K runs (runs of one cell cost alike).
+    base = [i for i, t in enumerate(plan.tasks) if t.replicate < (baseline_seeds or plan.seeds)]
     serial = 0.0
-    for sc, t in zip(scs, plan.tasks):
+    for i in base:
         t0 = time.perf_counter()
-        run_scenario(sc, seed=t.seed)
+        run_scenario(scs[i], seed=plan.tasks[i].seed)
         serial += time.perf_counter() - t0
+    serial *= len(plan.tasks) / len(base)
     phys = _physics_only(scs[0])
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
@@ -149,6 +154,7 @@ def sweep_bench(runs: int = 140, workers: int = 2, quick: bool = False) -> dict[
         "runs_per_s": k / wall,
         "per_run_fixed_cost_s": (wall * workers - serial) / k,
         "runs_ok": res.n_ok,
+        "baseline_runs": len(base),
     }
 
 
