@@ -2,7 +2,8 @@
 # The package as a user gets it: build the sdist and the wheel (the wheel from the
 # sdist), install the wheel alone into a fresh virtual environment outside the source
 # tree, and from an empty folder run `multilift --version`, `scenarios`, a short `run`,
-# a two-run `sweep` and `model`; check that nothing was written into the installation.
+# its `export`s, a two-run `sweep`, `load_run`/`load_sweep` on them and `model`; check
+# that nothing was written into the installation.
 #
 #   bash .ci/wheel_check.sh [WORK_DIR]     (default: a new temp folder; PY=python3.X to pick the interpreter)
 #
@@ -62,8 +63,21 @@ for s in hover_mc_cable_angle hover_mc_stiffness transport_4heli transport_6heli
 "$ml" scenarios show transport_4heli >show.toml && grep -q '^\[control\]' show.toml
 "$ml" run hover_mc_cable_angle --set sim.duration_s=5 --no-plots
 test -s renders/hover_mc_cable_angle/summary.json
+"$ml" export renders/hover_mc_cable_angle --format netcdf -o run.nc  # the declared netCDF engine is there
+"$ml" export renders/hover_mc_cable_angle --format parquet
 "$ml" sweep hover_mc_cable_angle --grid cable.angle_deg=37 --grid wind.speed_mps=2,6 --seeds 1 --set sim.duration_s=2 --workers 2
 [ "$(wc -l <renders/sweeps/hover_mc_cable_angle/results.csv)" -eq 3 ]
+"$work/venv/bin/python" - <<'PYEOF'
+import multilift_mj, xarray
+ds = multilift_mj.load_run("renders/hover_mc_cable_angle")
+with xarray.open_dataset("run.nc", engine="h5netcdf") as back:
+    xarray.testing.assert_identical(back.load(), ds)
+assert ds.heli_pos.dims == ("time", "helicopter", "axis") and ds.payload_pos.attrs["units"] == "m"
+df = multilift_mj.load_sweep("renders/sweeps/hover_mc_cable_angle")
+assert len(df) == 2 and list(df.columns[:2]) == ["cable.angle_deg", "wind.speed_mps"], df.columns
+print(f"load_run: {dict(ds.sizes)}; load_sweep: {len(df)} rows")
+PYEOF
+test -s renders/hover_mc_cable_angle/timeseries.parquet
 "$ml" model transport_4heli -o transport_4heli.xml
 head -c 8 transport_4heli.xml | grep -q '<mujoco'
 "$ml" run ./show.toml --set sim.duration_s=1 --no-plots --out by_path  # a scenario by path

@@ -3,7 +3,16 @@
 Frames: every public function speaks NED (inertial) and FRD (payload body);
 `multilift_mj.frames` is the only module that converts to MuJoCo's z-up world.
 
+Results as data (imported on first use, so `import multilift_mj` stays light):
+`load_run(run_dir)` → xarray.Dataset, `load_sweep(sweep_dir)` → pandas.DataFrame
+(`multilift_mj.results`).
+
 `SPEC §n` in docstrings refers to docs/SPEC.md; docs/architecture.md maps the modules.
 """
 
+from multilift_mj.lazy import lazy_exports
+
 __version__ = "0.1.0"
+
+__getattr__, __dir__ = lazy_exports(__name__, {"load_run": "results", "load_sweep": "results"}, globals())
+__all__ = ["__version__", "load_run", "load_sweep"]

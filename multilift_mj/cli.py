@@ -573,6 +573,10 @@ def build_parser() -> argparse.ArgumentParser:
     s.set_defaults(func=cmd_scenarios, action=None)
 
     _register_tools(sub)
+    from multilift_mj import cli_results  # view, export
+
+    cli_results.register(sub, SCENARIO_HELP, RUN_DIR_HELP)
+    EXAMPLES.update(cli_results.EXAMPLES)
     _register_study(sub)
     _finish_help(p)
     return p

@@ -1,4 +1,4 @@
-"""Run folders and atomic file writes (text, JSON, NPZ, CSV, figures) (SPEC §5, §11).
+"""Run folders and atomic file writes (text, JSON, NPZ, CSV, Parquet, figures) (SPEC §5, §11).
 
 Every file is written to a temporary name in its destination folder and moved into
 place with os.replace, so an interrupted run never leaves a half-written file. The
@@ -179,6 +179,15 @@ def write_csv(path: str | Path, header: Sequence[str], rows: Iterable[Sequence[A
     return Path(path)
 
 
+def write_parquet(path: str | Path, table: Any) -> Path:
+    """A pyarrow Table as a Parquet file, atomically."""
+    import pyarrow.parquet as pq
+
+    with atomic_path(path, suffix=".tmp.parquet") as tmp:
+        pq.write_table(table, tmp)
+    return Path(path)
+
+
 def write_json(path: str | Path, obj: Any) -> None:
     write_text(path, json.dumps(_finite(obj), indent=2, default=_json_default) + "\n")
 
@@ -199,8 +208,9 @@ def load_summary(run_dir: str | Path) -> dict[str, Any]:
 
 
 #: What a run folder may hold (`write_run` replaces a folder only if it holds nothing else):
-#: the run's files, its plots, videos rendered into it, hidden temporary files.
-RUN_FILES = ("model.xml", "timeseries.npz", "summary.json", "plots")
+#: the run's files, its plots, its exports (`multilift export`), videos rendered into it,
+#: hidden temporary files.
+RUN_FILES = ("model.xml", "timeseries.npz", "summary.json", "plots", "timeseries.nc", "timeseries.csv", "timeseries.parquet")
 
 
 def _nearest_existing(p: Path) -> Path:

@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from multilift_mj import load_sweep
 from multilift_mj.config import ConfigError
 from multilift_mj.constants import CABLE_TENSION_MAX_N
 from multilift_mj.sweep import (
@@ -340,12 +341,14 @@ def test_killed_sweep_resumes_without_loss_or_duplicates(tmp_path, signum):
     assert json.loads((out / "sweep.json").read_text())["status"] == "interrupted"
     _, rows = _read_csv(out / "results.csv")
     assert len(rows) == len(finished) and all(r["status"] == "ok" for r in rows)
+    assert len(load_sweep(out / "results.parquet")) == len(rows)  # written beside the CSV, also when interrupted
 
     resumed = run_sweep(SCENARIO, out_dir=out, workers=2, resume=True, progress=False, **kw)
     assert (resumed.n_runs, resumed.n_ok, resumed.n_skipped) == (12, 12, len(finished))
     after = _snapshot(out / "runs")
     assert {k: after[k] for k in finished} == finished  # finished runs not re-run nor rewritten
     _, rows = _read_csv(resumed.results_csv)
+    assert load_sweep(out)["seed"].tolist() == [int(r["seed"]) for r in rows]
     plan = plan_sweep(SCENARIO, **kw)
     assert [int(r["seed"]) for r in rows] == [t.seed for t in plan.tasks]  # one row per run, in order
     assert len({(r["cable.angle_deg"], r["wind.speed_mps"], r["seed"]) for r in rows}) == 12

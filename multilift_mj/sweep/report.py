@@ -1,7 +1,9 @@
-"""The results of a sweep (SPEC §6): results.csv, tables.md and the heat maps.
+"""The results of a sweep (SPEC §6): results.csv and results.parquet, tables.md and the heat maps.
 
-All three are rebuilt from the run records (see multilift_mj.sweep.execute) at the
-end of every invocation of run_sweep.
+All of them are rebuilt from the run records (see multilift_mj.sweep.execute) at the
+end of every invocation of run_sweep. results.parquet holds the rows of results.csv,
+typed (`COLUMN_TYPES`; a swept key's type follows its values), empty text as null;
+`multilift_mj.load_sweep` reads either into a DataFrame.
 """
 
 from __future__ import annotations
@@ -21,6 +23,10 @@ from multilift_mj.sweep.plan import SweepPlan
 METRICS = ("stability_code", "mean_pos_err_m", "mean_att_err_deg", "max_tension_N", "min_separation_m", "wall_time_s", "separation_violated")
 #: Columns after the swept keys (SPEC §6).
 RESULT_COLUMNS = ("seed",) + METRICS + ("status", "error")
+#: Arrow types of the result columns in results.parquet (other metrics: inferred from their values).
+COLUMN_TYPES = {"seed": "int64", "stability_code": "float64", "mean_pos_err_m": "float64", "mean_att_err_deg": "float64",
+                "max_tension_N": "float64", "min_separation_m": "float64", "wall_time_s": "float64",
+                "separation_violated": "bool", "status": "string", "error": "string"}  # fmt: skip
 #: SPEC §5: in the tables an unstable run (stability code 1) carries this as its average errors.
 UNSTABLE_ERROR_VALUE = 1000.0
 #: Row key of the tables when it is swept (SPEC §6: rows of wind speed).
@@ -63,9 +69,50 @@ def _csv_cell(v: Any) -> str:
 
 
 def write_results_csv(path: Path, keys: Sequence[str], rows: list[dict[str, Any]]) -> Path:
+    """results.csv and, beside it (same stem), results.parquet: the same rows, each file atomic."""
     cols = list(keys) + list(RESULT_COLUMNS)
     storage.write_csv(path, cols, ([_csv_cell(row.get(c)) for c in cols] for row in rows))
+    storage.write_parquet(Path(path).with_suffix(".parquet"), results_table(keys, rows))
     return path
+
+
+def column_type(values: Sequence[Any], name: str = "") -> str:
+    """Arrow type name of a results column: `COLUMN_TYPES`, else from the values (None
+    skipped): bool, int64, float64 (ints and floats), list (tuples), string; float64 if
+    all are None."""
+    if name in COLUMN_TYPES:
+        return COLUMN_TYPES[name]
+    vals = [v for v in values if v is not None and v != ""]
+    if not vals:
+        return "float64"
+    if all(isinstance(v, bool) for v in vals):
+        return "bool"
+    if all(isinstance(v, int) and not isinstance(v, bool) for v in vals):
+        return "int64"
+    if all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in vals):
+        return "float64"
+    if all(isinstance(v, (list, tuple)) for v in vals):
+        return "list"
+    return "string"
+
+
+def results_table(keys: Sequence[str], rows: list[dict[str, Any]], types: dict[str, str] | None = None, columns: Sequence[str] | None = None) -> Any:
+    """The rows as a pyarrow Table: swept keys, then `RESULT_COLUMNS` (or `columns`); ""
+    and None are null. `types` (column → `column_type` name) overrides the inferred
+    types; the swept keys are listed in the schema metadata (``multilift_mj.grid_keys``)."""
+    import json
+
+    import pyarrow as pa
+
+    cols = list(columns) if columns is not None else list(keys) + list(RESULT_COLUMNS)
+    arrays = []
+    for c in cols:
+        values = [None if row.get(c) == "" else row.get(c) for row in rows]
+        kind = (types or {}).get(c) or column_type(values, c)
+        if kind == "string":
+            values = [None if v is None else _csv_cell(v) for v in values]
+        arrays.append(pa.array(values, type=None if kind == "list" else pa.type_for_alias(kind)))
+    return pa.table(arrays, names=cols, metadata={"multilift_mj.grid_keys": json.dumps(list(keys))})
 
 
 # --------------------------------------------------------------------------- tables
