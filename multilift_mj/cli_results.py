@@ -44,6 +44,8 @@ def cmd_view(a: argparse.Namespace) -> int:
     if a.max_frames is not None and a.max_frames < 1:
         raise ConfigError(f"--max-frames = {a.max_frames}: must be >= 1")
     replay = _is_run_dir(a.scenario)
+    if not replay and Path(a.scenario).is_dir():
+        raise ConfigError(f"{a.scenario}: a folder but not a run folder (no timeseries.npz; make one with `multilift run`)")
     if replay and (a.set or a.seed is not None or a.out):
         raise ConfigError(f"{a.scenario}: a run folder is replayed as it was; --set, --seed and --out apply to a scenario flown live")
     sc = None if replay else _live_scenario(a.scenario, a.set)

@@ -188,6 +188,8 @@ def test_no_display_is_one_line_exit_2(run_dir):
         assert len(lines) == 1 and "no display" in lines[0] and "xvfb-run" in lines[0], p.stderr
     p = _cli("view", str(run_dir), "--set", "sim.duration_s=3")
     assert p.returncode == 2 and "replayed as it was" in p.stderr
+    p = _cli("view", str(run_dir.parent))
+    assert p.returncode == 2 and "not a run folder" in p.stderr
 
 
 @pytest.fixture(scope="module")
