@@ -204,6 +204,7 @@ def cmd_run(a: argparse.Namespace) -> int:
             f"mean/max att err {_fmt(s['mean_att_err_deg'], '.3f')}/{_fmt(s['max_att_err_deg'], '.3f')} deg, "
             f"tension {_fmt(s['min_tension_N'], '.0f')}..{_fmt(s['max_tension_N'], '.0f')} N, min separation {_fmt(s['min_separation_m'], '.1f')} m"
             f"{' (closer than control.min_separation_m)' if s.get('separation_violated') else ''}, "
+            f"{'above load capacity on cables ' + str(s['capacity_exceeded_cables']) + ', ' if s.get('capacity_exceeded') else ''}"
             f"{_fmt(s['realtime_factor'], '.0f')}x real time"
         )
         if not a.no_plots:

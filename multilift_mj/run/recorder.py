@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING, Any, NamedTuple
 import numpy as np
 
 from multilift_mj import frames
+from multilift_mj.constants import CABLE_TENSION_MAX_N
 from multilift_mj.jit import njit
 from multilift_mj.model import model_xml
 from multilift_mj.run.step import ExitStatus, Observation
@@ -198,6 +199,7 @@ class Recorder:
         min_t = self.min_tension
         min_sep = float(np.nanmin(sep)) if np.isfinite(sep).any() else math.nan
         required_sep = float(sim.sc.control.min_separation_m)
+        capacity = capacity_summary(ts["t"], ts["tension"], self.max_tension, sim.dt_c)
         summary = {
             "scenario": sim.sc.scenario.name,
             "seed": sim.seed,
@@ -224,10 +226,41 @@ class Recorder:
             # flagged here, whatever its stability_code says.
             "separation_required_m": required_sep,
             "separation_violated": bool(required_sep > 0 and min_sep < required_sep),
+            **capacity,
             "allocation_fallback_steps": int(fallback_steps),
             "config": sim.sc.to_dict(),
         }
         return RunResult(summary=summary, timeseries=ts, status=status, spec=sim.spec)
+
+
+def capacity_summary(t: np.ndarray, tension: np.ndarray, max_tension: np.ndarray, control_dt_s: float) -> dict[str, Any]:
+    """The capacity flag of a run: did a cable pull harder than a helicopter can carry?
+
+    The bound is the helicopter's external-load capacity (`constants.CABLE_TENSION_MAX_N`,
+    SPEC §2.3), not the allocator's `control.tension_max_N`: a run may stay near its
+    reference while a cable exceeds it, or diverge with tensions of hundreds of kN beside
+    a position-error verdict; either way the user must see it beside `stability_code`.
+    Peaks are the per-physics-step maxima; the time above capacity is summed over the
+    recorded samples (each standing for the time since the previous one), so with
+    `sim.record_every` > 1 it is resolved to that sample spacing. Each cable's peak is
+    the summary's `max_tension_per_cable_N`.
+
+    t (K,) s, tension (K, N) N, max_tension (N,) N.
+    """
+    cap = float(CABLE_TENSION_MAX_N)
+    if t.size:
+        interval = np.diff(t, prepend=t[0] - control_dt_s)
+        over = np.where(np.isnan(tension), True, tension > cap)  # a NaN tension is no proof of capacity
+        time_over = (over * interval[:, None]).sum(axis=0)
+    else:
+        time_over = np.zeros(max_tension.shape[0])
+    exceeded = (max_tension > cap) | np.isnan(max_tension) | (time_over > 0.0)
+    return {
+        "capacity_n": cap,
+        "capacity_exceeded": bool(exceeded.any()),
+        "capacity_exceeded_cables": [int(i) for i in np.flatnonzero(exceeded)],
+        "capacity_time_over_s_per_cable": [float(x) for x in time_over],
+    }
 
 
 @dataclass

@@ -18,7 +18,8 @@ from multilift_mj import storage
 from multilift_mj.sweep.plan import SweepPlan
 
 #: Metrics copied from each run's summary into results.csv, in this order.
-METRICS = ("stability_code", "mean_pos_err_m", "mean_att_err_deg", "max_tension_N", "min_separation_m", "wall_time_s", "separation_violated")
+METRICS = ("stability_code", "mean_pos_err_m", "mean_att_err_deg", "max_tension_N", "min_separation_m", "wall_time_s", "separation_violated",
+           "capacity_exceeded")
 #: Columns after the swept keys (SPEC §6).
 RESULT_COLUMNS = ("seed",) + METRICS + ("status", "error")
 #: SPEC §5: in the tables an unstable run (stability code 1) carries this as its average errors.
@@ -168,11 +169,14 @@ def build_tables(rows: list[dict[str, Any]], grid: dict[str, list], *, title: st
     n_missing = n_total - n_ok - n_failed
     n_unstable = sum(r.get("status") == "ok" and r.get("stability_code") == 1 for r in rows)
     n_close = sum(r.get("status") == "ok" and r.get("separation_violated") is True for r in rows)
+    n_heavy = sum(r.get("status") == "ok" and r.get("capacity_exceeded") is True for r in rows)
     note = [f"{n_total} runs: {n_ok} ok, {n_failed} failed"]
     if n_missing:
         note.append(f"{n_missing} not run yet (partial sweep)")
     if n_close:  # whatever their stability code says
         note.append(f"{n_close} came closer than control.min_separation_m (separation_violated)")
+    if n_heavy:  # whatever their stability code says
+        note.append(f"{n_heavy} pulled a cable above a helicopter's load capacity (capacity_exceeded)")
     parts = [
         f"# {title}",
         "",
