@@ -19,8 +19,10 @@ from typing import Any
 import numpy as np
 
 from multilift_mj import data
-from multilift_mj.constants import GRAVITY, box_inertia
+from multilift_mj.constants import CONTAINER_SIZES_M, GRAVITY, box_inertia
 from multilift_mj.control.allocation.settings import AllocatorSettings
+from multilift_mj.geometry import PAYLOAD_KINDS, max_helicopters
+from multilift_mj.layout import LAYOUTS, FormationLayout, formation_layout
 
 
 #: Values of control.design.
@@ -57,11 +59,18 @@ class SimConfig:
 @dataclass(frozen=True)
 class PayloadConfig:
     mass_kg: float = 2000.0
-    #: Principal inertia (Jx, Jy, Jz); empty = uniform box of the CONEX size (SPEC §2.1).
+    #: Principal inertia (Jx, Jy, Jz); empty = uniform box of the payload's size (SPEC §2.1).
     inertia_kgm2: tuple[float, ...] = ()
+    #: "conex" (the source study's 2.57 × 1.88 × 1.88 m CONEX, SPEC §2.1) or "iso20" (a
+    #: 20 ft ISO container, 6.058 × 2.438 × 2.591 m: corner fittings and edge lifting
+    #: points, `geometry.iso20_attachment_points`; aero table scaled from the CONEX one).
+    kind: str = "conex"
+
+    def size_m(self) -> np.ndarray:
+        return CONTAINER_SIZES_M[self.kind]
 
     def inertia(self) -> np.ndarray:
-        return np.array(self.inertia_kgm2, dtype=float) if self.inertia_kgm2 else box_inertia(self.mass_kg)
+        return np.array(self.inertia_kgm2, dtype=float) if self.inertia_kgm2 else box_inertia(self.mass_kg, self.size_m())
 
 
 @dataclass(frozen=True)
@@ -92,6 +101,22 @@ class CableConfig:
         if not math.isnan(self.damping_ns_per_m):
             return self.damping_ns_per_m
         return 2.0 * 1.2 * math.sqrt(self.stiffness_n_per_m() * payload_mass_kg / 4.0)
+
+
+@dataclass(frozen=True)
+class FormationConfig:
+    #: Where the helicopters sit (`multilift_mj.layout`): "ring" (every cable at
+    #: cable.angle_deg), "two_rings" (alternate cables steeper and flatter),
+    #: "optimised" (free angles and azimuths, largest smallest separation) or "auto"
+    #: (the ring when it keeps control.min_separation_m, else a layout that keeps
+    #: separation_margin times it).
+    layout: str = "auto"
+    #: Bounds on the layouts' per-cable angles, deg: 10° keeps an inner helicopter off the
+    #: vertical (no lateral authority), 60° the outer ones' cable pull within their tilt limit.
+    angle_min_deg: float = 10.0
+    angle_max_deg: float = 60.0
+    #: Design separation / control.min_separation_m (as geometry.ring_cable_length): room for motion.
+    separation_margin: float = 1.15
 
 
 @dataclass(frozen=True)
@@ -240,6 +265,7 @@ class Scenario:
     payload: PayloadConfig = field(default_factory=PayloadConfig)
     helicopters: HelicopterConfig = field(default_factory=HelicopterConfig)
     cable: CableConfig = field(default_factory=CableConfig)
+    formation: FormationConfig = field(default_factory=FormationConfig)
     wind: WindConfig = field(default_factory=WindConfig)
     noise: NoiseConfig = field(default_factory=NoiseConfig)
     aero: AeroConfig = field(default_factory=AeroConfig)
@@ -260,6 +286,12 @@ class Scenario:
         d["cable"]["damping_ns_per_m"] = self.cable.damping(self.payload.mass_kg)
         d["payload"]["inertia_kgm2"] = [float(x) for x in self.payload.inertia()]
         return d
+
+    def formation_layout(self) -> FormationLayout:
+        """The helicopters' layout: attachments, per-cable commanded angles (cached)."""
+        f = self.formation
+        return formation_layout(f.layout, self.helicopters.count, self.payload.kind, math.radians(self.cable.angle_deg), self.cable.length_m,
+                                self.control.min_separation_m, f.separation_margin, math.radians(f.angle_min_deg), math.radians(f.angle_max_deg))  # fmt: skip
 
     def replace(self, **overrides: Any) -> "Scenario":
         """Copy with dotted overrides {"wind.speed_mps": 4.0, ...} (validated)."""
@@ -371,25 +403,6 @@ def _check_numbers(sc: Scenario) -> None:
                 _check(all(math.isfinite(x) for x in v), w, key, list(v), "must be finite numbers")
 
 
-def max_helicopters(cable_length_m: float, min_separation_m: float, attachment_radius_m: float = 1.85) -> int:
-    """The most helicopters that can ever be `min_separation_m` apart on taut cables.
-
-    Each helicopter sits on a sphere of radius ≤ R = L0 + |g| around the payload CG
-    (|g| ≤ 1.85 m: the CONEX half-diagonal). Points on a sphere with chords ≥ d are the
-    centres of disjoint spherical caps of angular radius θ/2, sin(θ/2) = d/2R; the caps'
-    area bounds their count: N ≤ 2 / (1 − cos(θ/2)). (An upper bound: the allocator's
-    tension and angle limits make the real limit lower.)
-    """
-    if min_separation_m <= 0:
-        return 1 << 30
-    r = cable_length_m + attachment_radius_m
-    s = min_separation_m / (2.0 * r)
-    if s >= 1.0:
-        return 1
-    gap = 1.0 - math.sqrt(1.0 - s * s)
-    return 1 << 30 if gap <= 0.0 else int(min(2.0 / gap + 1e-9, 1 << 30))
-
-
 def _check_ranges(sc: Scenario) -> None:
     """Upper bounds where a value makes a run meaningless or never end, and the keys the
     per-section checks of `validate` leave open."""
@@ -428,6 +441,18 @@ def _check_ranges(sc: Scenario) -> None:
     _check(c.length_m <= 10_000.0, w, "cable.length_m", c.length_m, "must be <= 10000 m")
 
 
+def _check_layout(sc: Scenario) -> None:
+    """A layout other than the plain ring keeps control.min_separation_m by design."""
+    fm, d_min = sc.formation, sc.control.min_separation_m
+    if fm.layout == "ring" or d_min <= 0:
+        return
+    lay = sc.formation_layout()
+    _check(lay.kind == "ring" or lay.separation_m >= d_min, sc.source, "formation.layout", fm.layout,
+           f"the best {lay.kind} layout of {sc.helicopters.count} helicopters on {sc.cable.length_m:g} m cables within "
+           f"formation.angle_min_deg..angle_max_deg = {fm.angle_min_deg:g}..{fm.angle_max_deg:g} is {lay.separation_m:.1f} m apart, "
+           f"below control.min_separation_m = {d_min:g} m (longer cables or wider angle bounds)")  # fmt: skip
+
+
 def validate(sc: Scenario) -> None:
     """Physical and numerical sanity of a scenario (SPEC §11)."""
     w = sc.source
@@ -463,6 +488,17 @@ def validate(sc: Scenario) -> None:
     _check(c.youngs_modulus_mpa <= 2e6, w, "cable.youngs_modulus_mpa", c.youngs_modulus_mpa, "must be <= 2e6 MPa (2000 GPa, above any material)")
     _check(math.isnan(c.damping_ns_per_m) or c.damping_ns_per_m >= 0, w, "cable.damping_ns_per_m", c.damping_ns_per_m, "must be >= 0")
     _check(0 < c.angle_deg < 90, w, "cable.angle_deg", c.angle_deg, "must be in (0, 90) degrees")
+    _check(sc.payload.kind in PAYLOAD_KINDS, w, "payload.kind", sc.payload.kind, f"must be one of {', '.join(map(repr, PAYLOAD_KINDS))}")
+    if sc.payload.kind == "iso20":
+        _check(sc.helicopters.count >= 4, w, "helicopters.count", sc.helicopters.count, "must be >= 4 for payload.kind = 'iso20'")
+    fm = sc.formation
+    _check(fm.layout in LAYOUTS, w, "formation.layout", fm.layout, f"must be one of {', '.join(map(repr, LAYOUTS))}")
+    _check(0 < fm.angle_min_deg < 90, w, "formation.angle_min_deg", fm.angle_min_deg, "must be in (0, 90) degrees")
+    _check(fm.angle_min_deg < fm.angle_max_deg < 90, w, "formation.angle_max_deg", fm.angle_max_deg,
+           f"must be in (formation.angle_min_deg = {fm.angle_min_deg:g}, 90) degrees")  # fmt: skip
+    _check(1.0 <= fm.separation_margin <= 3.0, w, "formation.separation_margin", fm.separation_margin, "must be in [1, 3]")
+    if fm.layout == "two_rings":
+        _check(sc.helicopters.count % 2 == 0, w, "formation.layout", fm.layout, f"needs an even helicopters.count, got {sc.helicopters.count}")
     wd = sc.wind
     _check(wd.speed_mps >= 0, w, "wind.speed_mps", wd.speed_mps, "must be >= 0")
     _check(wd.W20_mps >= 0, w, "wind.W20_mps", wd.W20_mps, "must be >= 0")
@@ -510,6 +546,7 @@ def validate(sc: Scenario) -> None:
     _check(st.max_pos_err_m > 0, w, "stability.max_pos_err_m", st.max_pos_err_m, "must be > 0")
     _check(st.max_att_err_deg > 0, w, "stability.max_att_err_deg", st.max_att_err_deg, "must be > 0")
     _check_ranges(sc)
+    _check_layout(sc)
     sw = sc.sweep
     _check(sw.seeds >= 1, w, "sweep.seeds", sw.seeds, "must be >= 1")
     for key, values in sw.grid.items():

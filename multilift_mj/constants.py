@@ -23,6 +23,17 @@ CONTAINER_REF_AREA_M2 = 3.5344
 #: Aerodynamic reference length, m (SPEC §2.1).
 CONTAINER_REF_LENGTH_M = 1.88
 
+# --- Payload: 20 ft ISO container (issue 22) --------------------------------------
+#: Box dimensions x (length), y, z in metres: ISO 668 series 1, type 1C (20 ft),
+#: 6058 × 2438 × 2591 mm external.
+ISO20_SIZE_M = np.array([6.058, 2.438, 2.591])
+#: Inset of the lifting points from the top-face edges, m: the centres of the top
+#: apertures of the ISO 1161 corner fittings lie about 0.1 m in from the container's
+#: sides and ends — *estimate* (rounded from the fitting drawing).
+ISO20_CORNER_INSET_M = 0.1
+#: Box size of each payload kind (`payload.kind`).
+CONTAINER_SIZES_M = {"conex": CONTAINER_SIZE_M, "iso20": ISO20_SIZE_M}
+
 #: Attachment points g_i in the payload body frame (FRD), metres (SPEC §2.1 table).
 ATTACHMENTS_6 = np.array(
     [

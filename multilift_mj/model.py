@@ -33,14 +33,12 @@ from multilift_mj import frames, names
 from multilift_mj.config import Scenario
 from multilift_mj.constants import (
     ATTITUDE_FILTER_OMEGA,
-    CONTAINER_SIZE_M,
     FILTER_ZETA,
     GRAVITY,
     HELI_MASS_KG,
     THRUST_TIME_CONSTANT_S,
     YAW_FILTER_OMEGA,
 )
-from multilift_mj.geometry import attachment_points
 
 ROTOR_MASS_KG = 1e-9  # numerically massless; see module docstring
 ANGLES = ("yaw", "pitch", "roll")
@@ -77,7 +75,7 @@ def model_key(sc: Scenario) -> tuple:
     scenarios with equal keys compile to the same model up to keyframe 'init', so a
     built model can be reused by setting the keyframe (`Simulation.reset`).
     tests/test_reset.py checks that the other sections leave the model unchanged."""
-    return (sc.scenario.name, sc.sim.physics_dt_s, sc.helicopters.count, sc.payload, sc.cable, sc.trajectory)
+    return (sc.scenario.name, sc.sim.physics_dt_s, sc.helicopters.count, sc.payload, sc.cable, sc.formation, sc.trajectory)
 
 
 def set_initial_state(spec: mujoco.MjSpec, m: mujoco.MjModel, sc: Scenario, init: InitialState) -> None:
@@ -93,7 +91,7 @@ def set_initial_state(spec: mujoco.MjSpec, m: mujoco.MjModel, sc: Scenario, init
 def build_spec(sc: Scenario, init: InitialState) -> mujoco.MjSpec:
     """The scenario's MjSpec with its initial state as keyframe 'init' (and in qpos0 of bodies)."""
     n = sc.helicopters.count
-    g_body = attachment_points(n)
+    g_body = sc.formation_layout().attachments
     spec = mujoco.MjSpec()
     spec.modelname = f"multilift_{sc.scenario.name}"
     spec.compiler.degree = False
@@ -111,7 +109,7 @@ def build_spec(sc: Scenario, init: InitialState) -> mujoco.MjSpec:
     payload.inertia = sc.payload.inertia()
     payload.ipos = [0.0, 0.0, 0.0]
     payload.add_freejoint(name=names.PAYLOAD_JOINT)
-    box = payload.add_geom(name=names.PAYLOAD_GEOM, type=mujoco.mjtGeom.mjGEOM_BOX, size=CONTAINER_SIZE_M / 2)
+    box = payload.add_geom(name=names.PAYLOAD_GEOM, type=mujoco.mjtGeom.mjGEOM_BOX, size=sc.payload.size_m() / 2)
     _visual(box, (0.80, 0.38, 0.12, 1.0))
     for i in range(1, n + 1):
         payload.add_site(name=names.attach_site(i), pos=frames.frd_to_flu(g_body[i - 1]), size=[0.08, 0, 0], rgba=[0.9, 0.9, 0.1, 1])

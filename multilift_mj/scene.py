@@ -87,9 +87,10 @@ def formation_extent(sc: Scenario) -> tuple[float, float]:
     Cable length and angle set where the helicopters are; the margins hold the rotor
     discs and fuselages.
     """
-    L, a = sc.cable.length_m, math.radians(sc.cable.angle_deg)
-    height = L * math.cos(a) + 1.0 + HELI_HEIGHT_M
-    radius = L * math.sin(a) + 0.7 + HELI_LENGTH_M / 2
+    L, angles = sc.cable.length_m, sc.formation_layout().angles_rad  # the layout's steepest and flattest cables
+    height = L * math.cos(float(angles.min())) + 1.0 + HELI_HEIGHT_M
+    reach = max(0.7, float(np.max(np.hypot(*sc.formation_layout().attachments[:, :2].T))))  # attachment radius
+    radius = L * math.sin(float(angles.max())) + reach + HELI_LENGTH_M / 2
     return height, radius
 
 

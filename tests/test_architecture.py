@@ -14,7 +14,7 @@ ROOT = Path(__file__).resolve().parents[1] / "multilift_mj"
 
 #: Layers, lowest first: a module may import its own layer and those below.
 LAYERS = (
-    ("multilift_mj", "multilift_mj.lazy", "multilift_mj.constants", "multilift_mj.jit", "multilift_mj.names", "multilift_mj.frames", "multilift_mj.geometry", "multilift_mj.storage",
+    ("multilift_mj", "multilift_mj.lazy", "multilift_mj.constants", "multilift_mj.jit", "multilift_mj.names", "multilift_mj.frames", "multilift_mj.geometry", "multilift_mj.layout", "multilift_mj.storage",
      "multilift_mj.data", "multilift_mj.toml_text"),
     # the scenario, and the allocator's settings it takes its defaults and checks from
     ("multilift_mj.config", "multilift_mj.catalog", "multilift_mj.control.allocation.settings", "multilift_mj.control.allocation.constraints"),

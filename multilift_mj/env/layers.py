@@ -81,7 +81,7 @@ class _MiddleLayerFromAction:
     def achieved(self, forces: np.ndarray) -> np.ndarray:
         return self.G @ forces.reshape(-1)
 
-    def allocate(self, wrench_body: np.ndarray, cable_angle_rad: float) -> AllocationResult:
+    def allocate(self, wrench_body: np.ndarray, cable_angle_rad: float | np.ndarray) -> AllocationResult:
         F = self.forces.copy()
         w = self.achieved(F)
         ok = bool(np.max(np.abs(w - wrench_body)) <= self.tol)

@@ -131,7 +131,7 @@ class MultiliftTask(control.Task):
         self.n = sc.helicopters.count
         self.n_steps = int(round(sc.sim.duration_s / sc.sim.control_dt_s))
         self.dt = sc.sim.control_dt_s
-        self.cable_angle_rad = math.radians(sc.cable.angle_deg)
+        self.cable_angle_rad = sc.formation_layout().angles_rad.copy()  # (N,) per cable
         self._desired_frame = sc.control.formation_reference == "desired"
         self._pending: Simulation | None = first_simulation
         self._episodes = 0

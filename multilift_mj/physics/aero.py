@@ -35,6 +35,14 @@ Georgia Tech 2015 continuous-rotation Fourier fits) are not available to this pr
    Sign check: β > 0 gives Cn < 0 (nose-left yaw), which increases β — destabilising,
    as observed for box loads (their yaw divergence / spinning in forward flight).
 
+A 20 ft ISO container (`payload.kind = "iso20"`) has no table of its own either: its
+table is this one scaled by `ContainerAero.scaled_to` — each force coefficient by the
+ratio of the face areas normal to it (the per-face model above, C_face unchanged), each
+moment coefficient by the ratio of the volumes (the Munk moment scales with the
+displaced volume at a given K) — still referred to the CONEX S and ℓ. An *estimate*
+twice over: the 6.06 m box is 2.4 times as long as it is wide, where the CONEX is 1.4,
+and a longer box's destabilising moment grows faster than its volume (k₂ − k₁).
+
 Not modelled (documented in multilift_mj/data/aero/README.md): Reynolds-number and edge-radius
 effects, interference between faces, dynamic derivatives (damping), unsteady wake.
 """
@@ -306,6 +314,16 @@ class ContainerAero:
     def default(cls) -> ContainerAero:
         """The shipped engineering-estimate table, DEFAULT_TABLE."""
         return cls.from_csv(DEFAULT_TABLE)
+
+    def scaled_to(self, size_m: np.ndarray) -> ContainerAero:
+        """This (CONEX) table for a box of `size_m` (x, y, z), m — an *estimate* (module
+        docstring): CX, CY, CZ × the ratio of the face areas normal to x, y, z; Cl, Cm, Cn ×
+        the volume ratio; still referred to CONTAINER_REF_AREA_M2 and CONTAINER_REF_LENGTH_M."""
+        a, b, c = np.asarray(size_m, dtype=float)
+        faces = np.array([b * c, a * c, a * b]) / _FACE_AREAS
+        volume = a * b * c / float(np.prod(CONTAINER_SIZE_M))
+        scale = np.concatenate([faces, np.full(3, volume)])
+        return ContainerAero(self.alpha_deg, self.beta_deg, self.coefficients * scale, source=f"{self.source} scaled to {a:g} x {b:g} x {c:g} m (estimate)")
 
     def coefficients_at(self, alpha_deg: np.ndarray, beta_deg: np.ndarray) -> np.ndarray:
         """Bilinearly interpolated coefficients, vectorised (for analysis and plots).

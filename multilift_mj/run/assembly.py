@@ -12,7 +12,7 @@ import numpy as np
 
 from multilift_mj import frames
 from multilift_mj.config import Scenario
-from multilift_mj.constants import GRAVITY, HELI_MASS_KG
+from multilift_mj.constants import CONTAINER_SIZES_M, GRAVITY, HELI_MASS_KG
 from multilift_mj.control.allocation import AllocatorSettings, CableForceAllocator
 from multilift_mj.control.formation import helicopter_reference
 from multilift_mj.control.helicopter import drag_ned, invert_thrust
@@ -29,7 +29,20 @@ def make_aero(sc: Scenario) -> ContainerAero | None:
     """The container's aerodynamic table (None when `aero.enabled` is off)."""
     if not sc.aero.enabled:
         return None
-    return ContainerAero.from_csv(sc.aero.table) if sc.aero.table else ContainerAero.default()
+    if sc.aero.table:
+        return ContainerAero.from_csv(sc.aero.table)
+    # The shipped CONEX table; for another payload scaled by its face areas (an estimate).
+    return ContainerAero.default() if sc.payload.kind == "conex" else _scaled_default(sc.payload.kind)
+
+
+_SCALED: dict[str, ContainerAero] = {}
+
+
+def _scaled_default(kind: str) -> ContainerAero:
+    """The shipped table scaled to the payload kind's box, built once per process."""
+    if kind not in _SCALED:
+        _SCALED[kind] = ContainerAero.default().scaled_to(CONTAINER_SIZES_M[kind])
+    return _SCALED[kind]
 
 
 def make_wind(sc: Scenario, seed: int) -> WindModel:
@@ -55,12 +68,13 @@ def equilibrium(
     attachments: np.ndarray,
     cable_length_m: float,
     stiffness: float,
-    cable_angle_rad: float,
+    cable_angle_rad: float | np.ndarray,
 ) -> InitialState:
     """Hover equilibrium at the trajectory start: payload at rest in the mean wind,
     cables stretched to carry weight and mean-wind drag, helicopters at their
     references, thrust and attitude balancing weight, cable and drag. Preloads the top
-    layer's integrators with the mean aero load and settles the allocator."""
+    layer's integrators with the mean aero load and settles the allocator.
+    cable_angle_rad: the commanded cable angle(s), one or (N,) per cable."""
     n = attachments.shape[0]
     R = frames.euler_to_dcm(des.euler)
     f_aero_b, m_aero_b = np.zeros(3), np.zeros(3)

@@ -316,9 +316,9 @@ def loop_parts(sim: "Simulation", rec: "Recorder") -> LoopParts:
         soft, cone = sim.allocator, _placeholder_cone(sim)
     rcg = sim.rcg_diff.kernel_state() if sim.rcg_diff is not None else _disabled_rates(sim.n)
     return LoopParts(mj, step, sim.hook.kernel_state(d), sim.wind.kernel_state(), int(sim.trajectory.kind), sim.trajectory.params,
-                     sim.payload_ctrl.kernel_state(), (not sim.li2014) and soft.cable_angle_rad == sim.alpha, soft.kernel_state(),
+                     sim.payload_ctrl.kernel_state(), (not sim.li2014) and np.array_equal(soft.cable_angle_rad, sim.alpha), soft.kernel_state(),
                      rcg, sim.inversion.kernel_state(with_lead=not sim.li2014), sim.cmd_noise.kernel_state(), rec.kernel_state(),
-                     sim.li2014, cone, np.full(sim.n, float(sim.alpha)), sim.li_formation.kernel_state(),
+                     sim.li2014, cone, np.array(sim.alpha, dtype=float), sim.li_formation.kernel_state(),
                      sim.incremental.kernel_state())  # fmt: skip
 
 

@@ -26,7 +26,6 @@ Python loop.
 from __future__ import annotations
 
 import dataclasses
-import math
 import signal
 import threading
 import time
@@ -48,7 +47,6 @@ from multilift_mj.control.li2014_design import design_gains
 from multilift_mj.control.li2014_formation import MeasuredFormation
 from multilift_mj.control.payload import PayloadCommand, PayloadController, PayloadState
 from multilift_mj.control.trajectory import DesiredState, make_trajectory
-from multilift_mj.geometry import attachment_points
 from multilift_mj.model import ModelIndex, build_spec, model_key, set_initial_state
 from multilift_mj.physics.hooks import ForceHook
 from multilift_mj.run import step as st
@@ -113,12 +111,15 @@ class Simulation:
         ss = np.random.SeedSequence(self.seed)
         wind_ss, noise_ss = ss.spawn(2)
         self.n = sc.helicopters.count
-        self.g = attachment_points(self.n)
+        #: The formation layout (`multilift_mj.layout`): attachments (N, 3) FRD and the
+        #: per-cable commanded angles (N,) rad (all cable.angle_deg for the plain ring).
+        self.layout = sc.formation_layout()
+        self.g = self.layout.attachments.copy()
         self.k = sc.cable.stiffness_n_per_m()
         self.c = sc.cable.damping(sc.payload.mass_kg)
         self.mass = sc.payload.mass_kg
         self.J = sc.payload.inertia()
-        self.alpha = math.radians(sc.cable.angle_deg)
+        self.alpha = self.layout.angles_rad.copy()
         self.dt_c = sc.sim.control_dt_s
         self.n_sub = sc.n_substeps
         self.trajectory = make_trajectory(sc.trajectory)

@@ -131,10 +131,8 @@ class ReferenceParams:
     @classmethod
     def from_scenario(cls, sc: Any, *, aero: Any = None, heli_drag: bool = True, **overrides: Any) -> "ReferenceParams":
         """Parameters of a `config.Scenario`; `overrides` replace any field (e.g. gravity=0)."""
-        from multilift_mj.geometry import attachment_points
-
         kw: dict[str, Any] = dict(
-            attachments_body=attachment_points(sc.helicopters.count),
+            attachments_body=sc.formation_layout().attachments.copy(),
             payload_mass=float(sc.payload.mass_kg),
             payload_inertia=np.asarray(sc.payload.inertia(), dtype=float),
             cable_length=float(sc.cable.length_m),

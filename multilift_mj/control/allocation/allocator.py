@@ -16,7 +16,8 @@ Cost::
 
     J = Σ_i |F_i|²  +  angle_weight · Σ_i [ (e1_i·F_i)² + azimuth_weight_ratio · (e2_i·F_i)² ]
 
-with, for the commanded cable angle α and the linearisation azimuth β_i,
+with, for the commanded cable angle α (one for all cables, or α_i per cable: read α as
+α_i in cable i's terms) and the linearisation azimuth β_i,
 ``d_i = (sinα cosβ_i, sinα sinβ_i, −cosα)`` (desired cable direction),
 ``e1_i = (cosα cosβ_i, cosα sinβ_i, sinα)`` (⊥ d_i, in its vertical plane) and
 ``e2_i = (−sinβ_i, cosβ_i, 0)`` (horizontal, ⊥ d_i). ``e1_i·F_i`` is the linearised
@@ -79,8 +80,8 @@ Fallbacks (never an exception, never a NaN in the loop; ``feasible`` is False fo
     the least-squares QP failed too: F_LN with each tension clipped into
     [T_min, T_max].
 ``AllocationStatus.INVALID_INPUT``
-    non-finite wrench or a cable angle outside (0, 90°): the previous answer (or every
-    cable at T_min along its desired direction) is returned.
+    non-finite wrench or a cable angle outside (0, 90°) (or angles of the wrong shape):
+    the previous answer (or every cable at T_min along its desired direction) is returned.
 """
 
 
@@ -315,8 +316,9 @@ class CableForceAllocator:
         self._pairs = np.ascontiguousarray(np.column_stack(np.triu_indices(n, 1)), dtype=np.int64)
         self._rows_per_cable = self._polyhedron[0].shape[0] + 1
 
-        self._alpha: float | None = None
-        self._ca_sw = self._e2_ratio = math.nan  # set with the cable angle
+        self._alpha: np.ndarray | None = None  # (N,) the cable angles the rows are built for
+        self._alpha_version = 0  # bumped whenever they change (kernel_state validity)
+        self._ca_sw = self._e2_ratio = np.full(n, math.nan)  # set with the cable angles
         self.reset()
 
     # ---------------------------------------------------------------------------------
@@ -343,32 +345,40 @@ class CableForceAllocator:
         current = self._lin_valid and self._linearisation_current()
         return (self._F_ref if current else self._F_lin) * self._t_max
 
-    def _set_cable_angle(self, alpha: float) -> None:
-        """Rebuild what depends on α alone: the tension rows and the constant angle-row entries."""
+    def _set_cable_angle(self, alpha: np.ndarray) -> None:
+        """Rebuild what depends on the angles α_i (N,) alone: the tension rows and the constant angle-row entries."""
         R_t, rhs_t = _tension_rows(alpha, self._dirs0, self.settings, self._polyhedron)
         self._R[: self._n_tension] = R_t
         self._rhs[: self._n_tension] = rhs_t
-        self._rot[:, 0, 2] = self._sqrt_w * math.sin(alpha)
-        self._ca_sw = self._sqrt_w * math.cos(alpha)
+        self._rot[:, 0, 2] = [self._sqrt_w * math.sin(a) for a in alpha]
+        self._ca_sw = np.array([self._sqrt_w * math.cos(a) for a in alpha])
         # e2 = √(wρ)(−sinβ, cosβ) = ratio·(−e1_y, e1_x) with e1_xy = √w cosα (cosβ, sinβ).
         self._e2_ratio = self._sqrt_w_az / self._ca_sw
-        self._alpha = alpha
+        self._alpha = alpha.copy()
+        self._alpha_version += 1
         self._lin_valid = False
         self._ls_needs_init = True
         self._n_active[0] = 0
 
     @property
-    def cable_angle_rad(self) -> float | None:
-        """The cable angle the allocator's rows are built for (the last valid call's), rad;
-        None before the first call."""
-        return self._alpha
+    def cable_angle_rad(self) -> np.ndarray | None:
+        """(N,) the cable angles the allocator's rows are built for (the last valid call's),
+        rad; None before the first call."""
+        return None if self._alpha is None else self._alpha.copy()
+
+    def angles(self, cable_angle_rad: float | np.ndarray) -> np.ndarray | None:
+        """(N,) float64 angles from a scalar or per-cable angles; None if the shape is wrong."""
+        a = np.asarray(cable_angle_rad, dtype=float)
+        if a.ndim == 0:
+            return np.full(self.n_cables, float(a))
+        return np.array(a, dtype=float) if a.shape == (self.n_cables,) else None
 
     def kernel_state(self) -> AllocatorKernelState:
         """The allocator's arrays and constants for the compiled kernels
         (`compiled_allocate`, the relinearisation), by name; the arrays are the
-        allocator's own, which the kernels update in place. Valid until the cable angle
-        changes (compare :attr:`cable_angle_rad`); the same object until then."""
-        if getattr(self, "_kernel_state_alpha", _UNSET) != self._alpha:
+        allocator's own, which the kernels update in place. Valid until the cable angles
+        change (compare :attr:`cable_angle_rad`); the same object until then."""
+        if getattr(self, "_kernel_state_alpha", _UNSET) != self._alpha_version:
             s = self.settings
             self._kernel_state = AllocatorKernelState(
                 flags=self._flags, F_lin=self._F_lin, F_ref=self._F_ref, ref_tol2=self._ref_tol2,
@@ -382,7 +392,7 @@ class CableForceAllocator:
                 active=self._active, n_active=self._n_active,
                 active_on=bool(s.unconstrained_shortcut and s.active_set_shortcut),
             )  # fmt: skip
-            self._kernel_state_alpha = self._alpha
+            self._kernel_state_alpha = self._alpha_version
         return self._kernel_state
 
     #: Deprecated alias of :meth:`kernel_state` (the compiled run loop still calls it).
@@ -398,22 +408,23 @@ class CableForceAllocator:
 
     # ---------------------------------------------------------------------------------
 
-    def allocate(self, wrench_body: np.ndarray, cable_angle_rad: float) -> AllocationResult:
+    def allocate(self, wrench_body: np.ndarray, cable_angle_rad: float | np.ndarray) -> AllocationResult:
         """Cable forces realising ``wrench_body`` with cables near ``cable_angle_rad``.
 
         wrench_body: (6,) [F (N); M (N·m)] at the payload CG, payload body frame FRD.
-        cable_angle_rad: commanded angle between each cable and the payload's −z axis.
+        cable_angle_rad: commanded angle between each cable and the payload's −z axis, rad:
+        one for all (a scalar) or one per cable ((N,), a layout of `multilift_mj.layout`).
         Never raises on numbers and never returns non-finite values (see the fallbacks
         in the module docstring); raises ValueError only for a wrongly shaped wrench.
         """
         w = np.asarray(wrench_body, dtype=float)
         if w.shape != (6,):
             raise ValueError(f"wrench_body must have shape (6,), got {w.shape}")
-        alpha = float(cable_angle_rad)
+        alpha = self.angles(cable_angle_rad)
         # One dot product catches NaN and inf (and overflow) anywhere in the wrench.
-        if not (math.isfinite(float(w @ w)) and 0.0 < alpha < 0.5 * math.pi):
+        if alpha is None or not (math.isfinite(float(w @ w)) and np.all((alpha > 0.0) & (alpha < 0.5 * math.pi))):
             return self._invalid_input()
-        if alpha != self._alpha:
+        if self._alpha is None or not np.array_equal(alpha, self._alpha):
             self._set_cable_angle(alpha)
         if not self._has_prev:
             np.dot(self._pinv, w, out=self._F_ln)
@@ -525,7 +536,7 @@ class CableForceAllocator:
     def _solve_least_squares(self, w: np.ndarray) -> tuple[bool, int]:
         """min ½|G F̂ − ŵ|² + ½ε|F̂|² inside the tension rows (full 3N variables); sets _ls_residual.
 
-        H = GᵀG + εI and the tension rows are constant for a given α, so only the linear
+        H = GᵀG + εI and the tension rows are constant for given angles, so only the linear
         term changes from call to call.
         """
         ls = self._qp_ls

@@ -67,13 +67,20 @@ def _attachment_directions(attachments: np.ndarray) -> np.ndarray:
     return attachments[:, :2] / np.hypot(attachments[:, 0], attachments[:, 1])[:, None]
 
 
-def _cable_frames(alpha: float, horizontal: np.ndarray) -> np.ndarray:
-    """(N, 3, 3) rows [d_i, e1_i, e2_i] (body frame) for cable angle α and unit azimuth vectors (N, 2)."""
-    ca, sa = math.cos(alpha), math.sin(alpha)
+def _per_cable(alpha: float | np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """(cos α_i, sin α_i), (N,) each, for one angle or per-cable angles (math.cos per
+    element: the same bits as the scalar form)."""
+    a = np.broadcast_to(np.asarray(alpha, dtype=float), (n,))
+    return np.array([math.cos(x) for x in a]), np.array([math.sin(x) for x in a])
+
+
+def _cable_frames(alpha: float | np.ndarray, horizontal: np.ndarray) -> np.ndarray:
+    """(N, 3, 3) rows [d_i, e1_i, e2_i] (body frame) for cable angle(s) α (scalar or (N,)) and unit azimuth vectors (N, 2)."""
+    ca, sa = _per_cable(alpha, horizontal.shape[0])
     cb, sb = horizontal[:, 0], horizontal[:, 1]
     frames = np.zeros((horizontal.shape[0], 3, 3))
-    frames[:, 0] = np.column_stack([sa * cb, sa * sb, np.full_like(cb, -ca)])
-    frames[:, 1] = np.column_stack([ca * cb, ca * sb, np.full_like(cb, sa)])
+    frames[:, 0] = np.column_stack([sa * cb, sa * sb, -ca])
+    frames[:, 1] = np.column_stack([ca * cb, ca * sb, sa])
     frames[:, 2] = np.column_stack([-sb, cb, np.zeros_like(cb)])
     return frames
 
@@ -84,14 +91,14 @@ def _horizontal_directions(forces_hat: np.ndarray, attachment_dirs: np.ndarray) 
     return v / np.hypot(v[:, 0], v[:, 1])[:, None]
 
 
-def _initial_linearisation(forces_ln_hat: np.ndarray, alpha: float, attachment_dirs: np.ndarray, tension_min_hat: float) -> np.ndarray:
+def _initial_linearisation(forces_ln_hat: np.ndarray, alpha: float | np.ndarray, attachment_dirs: np.ndarray, tension_min_hat: float) -> np.ndarray:
     """(N, 3) scaled forces to linearise about when there is no previous answer.
 
     Each cable along its desired direction d(α, β_i), carrying the vertical part of
     F_LN (at least T_min): the hover answer to first order.
     """
     vertical = np.maximum(-forces_ln_hat[:, 2], tension_min_hat)
-    return _cable_frames(alpha, attachment_dirs)[:, 0] * (vertical / math.cos(alpha))[:, None]
+    return _cable_frames(alpha, attachment_dirs)[:, 0] * (vertical / _per_cable(alpha, vertical.shape[0])[0])[:, None]
 
 
 def _pair_difference(n: int) -> np.ndarray:
@@ -158,12 +165,12 @@ def _check_attachments(attachments: np.ndarray) -> np.ndarray:
 
 
 def _tension_rows(
-    alpha: float, attachment_dirs: np.ndarray, settings: AllocatorSettings, polyhedron: tuple[np.ndarray, np.ndarray] | None = None
+    alpha: float | np.ndarray, attachment_dirs: np.ndarray, settings: AllocatorSettings, polyhedron: tuple[np.ndarray, np.ndarray] | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
     """Tension rows on the stacked scaled forces: (R (N(M+1), 3N), rhs (N(M+1),)), R F̂ ≤ rhs.
 
     Per cable: the M facets of the inner polyhedron of |F_i| ≤ T_max, aligned with
-    d(α, attachment azimuth), then F_iz ≤ −T_min.
+    d(α_i, attachment azimuth) (α a scalar or (N,)), then F_iz ≤ −T_min.
     """
     if polyhedron is None:
         polyhedron = tension_polyhedron(settings.polyhedron_azimuths, settings.polyhedron_ring_polar_deg)

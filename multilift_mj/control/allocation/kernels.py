@@ -32,7 +32,7 @@ _KKT_TOL = 1e-12
 
 class AllocatorKernelState(NamedTuple):
     """The allocator's arrays and constants the kernels read (and whose arrays they
-    write in place), valid until the cable angle changes. N cables, nf = 3N − 6
+    write in place), valid until the cable angles change. N cables, nf = 3N − 6
     null-space directions, M constraint rows; forces scaled by T_max, separation
     geometry by d_min."""
 
@@ -42,8 +42,8 @@ class AllocatorKernelState(NamedTuple):
     ref_tol2: np.ndarray  #: (N,) (relinearisation_tol·|F̂_ref,i|)²
     rel_tol2: float  #: relinearisation_tol²
     dirs0_bias: np.ndarray  #: (N, 2) azimuth bias towards the attachment directions
-    ca_sw: float  #: √w cosα
-    e2_ratio: float  #: √(wρ) / (√w cosα)
+    ca_sw: np.ndarray  #: (N,) √w cosα_i
+    e2_ratio: np.ndarray  #: (N,) √(wρ) / (√w cosα_i)
     Rblk: np.ndarray  #: (2N, 3N) angle-residual rows, block diagonal
     null: np.ndarray  #: (3N, nf) Ñ, orthonormal null-space basis of G
     pinv_neg: np.ndarray  #: (3N, 6) −pinv
@@ -97,12 +97,12 @@ def _relinearise_kernel(F_lin, dirs0_bias, ca_sw, e2_ratio, Rblk, null, pinv_neg
     for i in range(n):
         hx = F_lin[i, 0] + dirs0_bias[i, 0]
         hy = F_lin[i, 1] + dirs0_bias[i, 1]
-        hk = ca_sw / math.hypot(hx, hy)
+        hk = ca_sw[i] / math.hypot(hx, hy)
         e1x, e1y = hx * hk, hy * hk
         Rblk[2 * i, 3 * i] = e1x
         Rblk[2 * i, 3 * i + 1] = e1y
-        Rblk[2 * i + 1, 3 * i] = e1y * -e2_ratio
-        Rblk[2 * i + 1, 3 * i + 1] = e1x * e2_ratio
+        Rblk[2 * i + 1, 3 * i] = e1y * -e2_ratio[i]
+        Rblk[2 * i + 1, 3 * i + 1] = e1x * e2_ratio[i]
     # B = Rblk Ñ and Rp = Rblk pinv_neg, block by block.
     Rp = np.empty((2 * n, 6))
     for i in range(n):

@@ -40,7 +40,7 @@ _SOLVER_TOLERANCES: dict[str, dict[str, float | bool | int]] = {
 def solve_full_qp(
     attachments: np.ndarray,
     wrench: np.ndarray,
-    cable_angle_rad: float,
+    cable_angle_rad: float | np.ndarray,
     settings: AllocatorSettings | None = None,
     solver: str = "proxqp",
     azimuths: np.ndarray | None = None,
@@ -63,7 +63,7 @@ def solve_full_qp(
     g = _check_attachments(attachments)
     n = g.shape[0]
     w_hat = np.asarray(wrench, dtype=float) / s.tension_max_N
-    alpha = float(cable_angle_rad)
+    alpha = np.broadcast_to(np.asarray(cable_angle_rad, dtype=float), (n,))  # one angle, or one per cable
     G = geometry_matrix(g)
     dirs0 = _attachment_directions(g)
     if linearisation_forces is None:

@@ -32,6 +32,12 @@ from multilift_mj.geometry import geometry_matrix
 __all__ = ["ConeAllocationResult", "ConeAllocator", "ConeSettings", "ConeStatus"]
 
 
+def _soft_angles(alpha: np.ndarray) -> float | np.ndarray:
+    """The soft allocator's angles for cone angles α (N,): their mean where all are equal
+    (the form the single-angle runs were recorded with), else α itself."""
+    return float(np.mean(alpha)) if np.all(alpha == alpha[0]) else alpha
+
+
 class ConeStatus(StrEnum):
     """Statuses of a cone allocation beyond `AllocationStatus` (the soft fallbacks keep theirs)."""
 
@@ -186,12 +192,12 @@ class ConeAllocator:
             return self._fallback(w, alpha, invalid=True)
         cold = not st.flags[FLAG_HAS_PREV]
         if cold:
-            self._start_from(self.soft.allocate(w, float(np.mean(alpha))).forces_body, w)
+            self._start_from(self.soft.allocate(w, _soft_angles(alpha)).forces_body, w)
         res = self._python_sqp(w, forces)
         if res is None and not cold:
             # The previous answer may be a poor start (a large wrench change): once more
             # from the soft allocator's answer to this wrench.
-            self._start_from(self.soft.allocate(w, float(np.mean(alpha))).forces_body, w)
+            self._start_from(self.soft.allocate(w, _soft_angles(alpha)).forces_body, w)
             res = self._python_sqp(w, forces)
         return res if res is not None else self._fallback(w, alpha)
 
@@ -256,7 +262,7 @@ class ConeAllocator:
         starts afresh from the soft allocator's answer to its own wrench (the flagged answer
         is far from any cone solution); invalid input leaves the state as it was."""
         st = self._state
-        soft = self.soft.allocate(w, float(np.mean(alpha)) if np.all(np.isfinite(alpha)) else math.nan)
+        soft = self.soft.allocate(w, _soft_angles(alpha) if np.all(np.isfinite(alpha)) else math.nan)
         F = soft.forces_body
         if not invalid:
             st.flags[FLAG_HAS_PREV] = 0
