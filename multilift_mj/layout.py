@@ -89,17 +89,19 @@ def two_rings_layout(n: int, kind: str, alpha_rad: float, length_m: float, targe
     lo, hi = bounds_rad
     grid = np.arange(lo, hi + 0.5 * _GRID_STEP, _GRID_STEP)
     inner = np.arange(n) % 2 == 0
-    best_fit, best_sep = None, None
-    for a_in in grid:
-        for a_out in grid[grid >= a_in]:
-            angles = np.where(inner, a_in, a_out)
-            sep = smallest_separation(helicopter_positions(g, angles, length_m))
-            dev = max(abs(a_in - alpha_rad), abs(a_out - alpha_rad))
-            if sep >= target_m and (best_fit is None or dev < best_fit[0]):
-                best_fit = (dev, angles, sep)
-            if best_sep is None or sep > best_sep[1]:
-                best_sep = (angles, sep)
-    angles, sep = best_fit[1:] if best_fit is not None else best_sep
+    beta = np.arctan2(g[:, 1], g[:, 0])
+    i, j = np.triu_indices(n, 1)
+    # Every (α_in, α_out ≥ α_in) pair of the grid at once: positions (K, N, 3).
+    a_in, a_out = np.meshgrid(grid, grid, indexing="ij")
+    keep = a_out >= a_in
+    a_in, a_out = a_in[keep], a_out[keep]
+    angles = np.where(inner[None, :], a_in[:, None], a_out[:, None])
+    p = g[None] + length_m * np.stack([np.sin(angles) * np.cos(beta), np.sin(angles) * np.sin(beta), -np.cos(angles)], axis=-1)
+    sep = np.min(np.linalg.norm(p[:, i] - p[:, j], axis=-1), axis=1)
+    dev = np.maximum(np.abs(a_in - alpha_rad), np.abs(a_out - alpha_rad))
+    ok = sep >= target_m
+    k = int(np.argmin(np.where(ok, dev, np.inf))) if ok.any() else int(np.argmax(sep))
+    angles, sep = angles[k].copy(), smallest_separation(helicopter_positions(g, angles[k], length_m))
     return FormationLayout("two_rings", g, angles, sep)
 
 

@@ -106,8 +106,12 @@ def test_active_constraints_go_through_proxsuite(monkeypatch):
         {"wind.gust_speed_mps": 8.0, "wind.gust_from_deg": 90.0, "wind.gust_start_s": 3.0, "noise.hold_s": 0.1},
         {"control.design": "li2014"},
         {"control.design": "li2014", "helicopters.count": 6, "cable.length_m": 65.0, "payload.mass_kg": 3000.0, "payload.inertia_kgm2": []},
+        # per-cable commanded angles (two rings) on a 20 ft ISO container, both designs
+        {"helicopters.count": 8, "payload.kind": "iso20", "payload.mass_kg": 8000.0, "payload.inertia_kgm2": [], "cable.diameter_mm": 12.8},
+        {"helicopters.count": 8, "payload.kind": "iso20", "payload.mass_kg": 8000.0, "payload.inertia_kgm2": [], "cable.diameter_mm": 12.8,
+         "control.design": "li2014", "sim.duration_s": 4.0},
     ],
-    ids=["measured-frame", "no-filters", "calm", "gusty-drag-N3", "step-gust-held-noise", "li2014", "li2014-N6"],
+    ids=["measured-frame", "no-filters", "calm", "gusty-drag-N3", "step-gust-held-noise", "li2014", "li2014-N6", "two-rings-iso20", "li2014-two-rings-iso20"],
 )
 def test_options_equal_the_python_loop(overrides):
     sc = load_scenario("hover_mc_cable_angle").replace(**{"sim.duration_s": 8.0, **overrides})
