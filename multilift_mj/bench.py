@@ -36,6 +36,8 @@ from multilift_mj.geometry import ring_cable_length
 from multilift_mj.run import Simulation, StepProbe
 
 N_VALUES = (3, 4, 6, 8, 12, 16)
+#: Team sizes flown on the study's 50 m cables (`hover_12heli`, formation.layout "auto").
+N_VALUES_50M = (8, 12, 16)
 
 
 def _e2e(sc) -> tuple[float, float]:
@@ -186,10 +188,31 @@ def run_bench(repeats: int = 3, quick: bool = False) -> dict[str, Any]:
             "cable_length_m": L0,
             "stability_code": summary["stability_code"],
         }
-    # Binding constraints: the same hover with 44 m separation (the formation is ~45 m
+    # The same sizes on the study's 50 m cables: a 12 t 20 ft container in 10 m/s wind with
+    # turbulence, the layout `auto` picks (two rings / optimised; the ring would stagger).
+    per_n_50m: dict[str, Any] = {}
+    for n in N_VALUES_50M:
+        scn = load_scenario("hover_12heli").replace(**{"helicopters.count": n, "sim.duration_s": hover_s})
+        sim = Simulation(scn)
+        t0 = time.perf_counter()
+        summary = sim.run().summary
+        wall = time.perf_counter() - t0
+        per_n_50m[str(n)] = {
+            "realtime_factor": summary["sim_time_s"] / wall,
+            "cable_length_m": scn.cable.length_m,
+            "layout": sim.layout.kind,
+            "layout_separation_m": sim.layout.separation_m,
+            "stability_code": summary["stability_code"],
+            "min_separation_m": summary["min_separation_m"],
+            "max_tension_N": summary["max_tension_N"],
+            "capacity_exceeded": summary["capacity_exceeded"],
+            "allocation_qp_steps": summary["allocation_qp_steps"],
+            "control_steps": int(round(summary["sim_time_s"] / scn.sim.control_dt_s)),
+        }
+    # Binding constraints: the same hover with 44 m separation on the plain ring (~45 m
     # apart), so separation rows bind all the time: the certified active-set shortcut
     # answers in the compiled loop, ProxSuite (via Python) when the active set changes.
-    bound = hover.replace(**{"sim.duration_s": hover_s, "control.min_separation_m": 44.0})
+    bound = hover.replace(**{"sim.duration_s": hover_s, "control.min_separation_m": 44.0, "formation.layout": "ring"})
     walls, t_bound = [], 0.0
     for _ in range(repeats):
         sim = Simulation(bound)
@@ -216,6 +239,7 @@ def run_bench(repeats: int = 3, quick: bool = False) -> dict[str, Any]:
         "reference_realtime_factor": _reference_rtf(sc, 5.0 if quick else 20.0),
         "constrained_realtime_factor": constrained_rtf,
         "per_n": per_n,
+        "per_n_50m": per_n_50m,
         "targets_met": {
             "realtime_factor>=100": realtime >= 100.0,
             "overhead_ratio<=3": overhead <= 3.0,

@@ -25,7 +25,8 @@ Layouts (`formation.layout`):
   Σ (α_i − α)²) that still meets it.
 - ``auto``: the ring when it meets the separation itself (d_min, no margin: every
   scenario that flew before keeps its ring, bit for bit), else two rings when they
-  meet the target, else the optimised layout.
+  meet the target, else the optimised layout when it meets d_min, else the ring (no
+  layout can: the allocator's separation rows are all there is, as before).
 
 The target is ``margin · d_min`` (`formation.separation_margin`, 1.15 like
 `geometry.ring_cable_length`): the predicted hover separation leaves room for the
@@ -182,4 +183,8 @@ def formation_layout(layout: str, n: int, kind: str, alpha_rad: float, length_m:
         rings = two_rings_layout(n, kind, alpha_rad, length_m, target, bounds)
         if rings.separation_m >= target:
             return rings
-    return optimised_layout(n, kind, alpha_rad, length_m, target, bounds)
+    try:
+        best = optimised_layout(n, kind, alpha_rad, length_m, target, bounds)
+    except ValueError:  # no balanced layout found
+        return ring
+    return best if best.separation_m >= min_separation_m else ring

@@ -84,14 +84,16 @@ def test_transport_equals_the_python_loop(monkeypatch):
 
 def test_active_constraints_go_through_proxsuite(monkeypatch):
     """Separation 44 m on a formation that is ~45 m apart: separation rows bind all the
-    run. The compiled loop answers while ProxSuite's last active set stays certified and
-    hands the step to Python (ProxSuite) when the active set changes."""
+    run (the plain ring: formation.layout = "auto" would fly two rings 50 m apart). The
+    compiled loop answers while ProxSuite's last active set stays certified and hands the
+    step to Python (ProxSuite) when the active set changes."""
     codes = _codes(monkeypatch)
-    sc = load_scenario("hover_mc_cable_angle").replace(**{"sim.duration_s": 20.0, "control.min_separation_m": 44.0})
+    sc = load_scenario("hover_mc_cable_angle").replace(**{"sim.duration_s": 20.0, "control.min_separation_m": 44.0, "formation.layout": "ring"})
     _, fast = _run(sc, True)
     _, slow = _run(sc, False)
     assert_same_run(fast, slow)
     assert 0 < codes.count(fl.CODE_NEED_ALLOC) < 100  # of 1000 steps: the rest certified in the kernel
+    assert fast.summary["allocation_qp_steps"] == slow.summary["allocation_qp_steps"] == codes.count(fl.CODE_NEED_ALLOC)
     assert fast.summary["stability_code"] == 0.0 and fast.summary["allocation_fallback_steps"] == 0
     assert 43.5 < fast.summary["min_separation_m"] < 44.5
 

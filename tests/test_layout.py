@@ -151,7 +151,7 @@ def test_iso20_model_is_drawn_at_its_size():
         ({"formation.separation_margin": 0.5}, "formation.separation_margin = 0.5"),
         ({"formation.layout": "two_rings", "helicopters.count": 7}, "formation.layout = 'two_rings'"),
         ({"payload.kind": "iso40"}, "payload.kind = 'iso40'"),
-        ({"helicopters.count": 16, "formation.angle_max_deg": 40.0}, "formation.layout = 'auto'"),
+        ({"helicopters.count": 16, "formation.angle_max_deg": 40.0, "formation.layout": "optimised"}, "formation.layout = 'optimised'"),
     ],
 )
 def test_bad_formation_input_names_the_key(overrides, key):

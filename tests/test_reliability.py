@@ -432,7 +432,7 @@ def test_separation_violation_is_flagged_not_called_stable():
 
     ok = run_scenario(load_scenario(SCENARIO, {"sim.duration_s": 0.1})).summary
     assert ok["separation_violated"] is False and ok["separation_required_m"] == 26.0 and ok["min_separation_m"] > 26.0
-    close = run_scenario(load_scenario(SCENARIO, {"sim.duration_s": 0.1, "control.min_separation_m": 60.0})).summary
+    close = run_scenario(load_scenario(SCENARIO, {"sim.duration_s": 0.1, "control.min_separation_m": 60.0, "formation.layout": "ring"})).summary
     assert close["min_separation_m"] < 60.0 and close["separation_violated"] is True
     assert close["stability_code"] in (0.0, 0.5, 1.0)  # its meaning unchanged
     from multilift_mj.sweep import build_tables

@@ -172,7 +172,7 @@ class Recorder:
                       ref, forces, wrench, bool(feasible), out is not None)  # fmt: skip
         self.k += 1
 
-    def finish(self, status: ExitStatus, wall_s: float, fallback_steps: int) -> "RunResult":
+    def finish(self, status: ExitStatus, wall_s: float, fallback_steps: int, qp_steps: int = 0) -> "RunResult":
         sim, K = self.sim, self.k
         ts = {key: v[:K] for key, v in self.buf.items()}
         pos_err = np.linalg.norm(ts["payload_pos_des"] - ts["payload_pos"], axis=1)
@@ -228,6 +228,9 @@ class Recorder:
             "separation_violated": bool(required_sep > 0 and min_sep < required_sep),
             **capacity,
             "allocation_fallback_steps": int(fallback_steps),
+            # Control steps whose allocation needed the full solver (ProxSuite, or the cone
+            # SQP in Python) rather than a certified shortcut: chattering active sets show here.
+            "allocation_qp_steps": int(qp_steps),
             "config": sim.sc.to_dict(),
         }
         return RunResult(summary=summary, timeseries=ts, status=status, spec=sim.spec)

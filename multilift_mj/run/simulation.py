@@ -168,7 +168,7 @@ class Simulation:
         self.noise_on = sc.noise.enabled
         self.noise_std = command_noise_std(sc)
         self.stop_requested = False
-        self.fallback_steps = 0
+        self.fallback_steps = self.qp_steps = self._sqp_seen = 0
 
     def _build_model(self, sc: Scenario, key: tuple) -> None:
         self.spec = build_spec(sc, self.init)
@@ -342,10 +342,11 @@ class Simulation:
         finally:
             if previous is not None:
                 signal.signal(signal.SIGINT, previous)
-        return rec.finish(status, time.perf_counter() - wall0, self.fallback_steps)
+        return rec.finish(status, time.perf_counter() - wall0, self.fallback_steps, self.qp_steps)
 
     def _loop(self, rec: Recorder, n_steps: int, progress) -> ExitStatus:
-        self.fallback_steps = 0
+        self.fallback_steps = self.qp_steps = 0
+        self._sqp_seen = self._python_solves()
         for step in range(n_steps + 1):
             status = self.python_step(rec, step, n_steps, progress)
             if status is not None:
@@ -381,10 +382,25 @@ class Simulation:
         if timed:
             self.probe.control(self, time.perf_counter() - t0)
         self.fallback_steps += not out["alloc"].feasible
+        self.qp_steps += self._needed_solver(out["alloc"])
         rec.record(step, obs, out, wind)
         self.physics_substeps(rec.track_physics)
         if progress is not None:
             progress(self.data.time)
+
+
+    def _python_solves(self) -> int:
+        return self.allocator.python_solves if self.li2014 else 0
+
+    def _needed_solver(self, res) -> bool:
+        """Whether this step's allocation needed the full solver, not a certified shortcut:
+        ProxSuite (anchored: it reports iterations, the shortcuts none) or the cone
+        allocator's Python SQP (li2014: its compiled Newton steps did not converge).
+        The same steps in both loops: the compiled loop hands exactly these to Python."""
+        if not self.li2014:
+            return res.iterations > 0
+        seen, self._sqp_seen = self._sqp_seen, self._python_solves()
+        return self._sqp_seen > seen
 
 
 def run_scenario(sc: Scenario, seed: int | None = None, progress: Callable[[float], None] | None = None, keep_on_interrupt: bool = False) -> RunResult:

@@ -147,6 +147,8 @@ class ConeAllocator:
             work=work,
         )  # fmt: skip
         self._n_null = nf
+        #: Calls the compiled Newton steps did not answer (Python SQP, ProxSuite subproblems).
+        self.python_solves = 0
         self.reset()
 
     # ---------------------------------------------------------------------------------
@@ -190,6 +192,7 @@ class ConeAllocator:
             return self._result(forces, ConeStatus.OK, int(st.info[INFO_ITERATIONS]), float(st.info[INFO_ANGLE_RESIDUAL]))
         if not _prepare(st, w, alpha):
             return self._fallback(w, alpha, invalid=True)
+        self.python_solves += 1  # the compiled step did not answer (Simulation counts these)
         cold = not st.flags[FLAG_HAS_PREV]
         if cold:
             self._start_from(self.soft.allocate(w, _soft_angles(alpha)).forces_body, w)
