@@ -420,7 +420,8 @@ def _check_ranges(sc: Scenario) -> None:
     _check(gib <= MAX_RECORD_BYTES / 2**30, w, "sim.duration_s", s.duration_s,
            f"would record {samples:.3g} samples (~{gib:.3g} GiB); raise sim.record_every or shorten the run")  # fmt: skip
     k, c = sc.control, sc.cable
-    n_max = max_helicopters(c.length_m, k.min_separation_m)
+    reach = {} if sc.payload.kind == "conex" else {"attachment_radius_m": 0.5 * float(np.linalg.norm(sc.payload.size_m()))}  # |g| ≤ half-diagonal
+    n_max = max_helicopters(c.length_m, k.min_separation_m, **reach)
     _check(n <= n_max, w, "helicopters.count", n,
            f"no {n} helicopters can ever be control.min_separation_m = {k.min_separation_m:g} m apart on {c.length_m:g} m cables (at most {n_max})")  # fmt: skip
     weight = sc.payload.mass_kg * GRAVITY
