@@ -84,14 +84,16 @@ def test_transport_equals_the_python_loop(monkeypatch):
 
 def test_active_constraints_go_through_proxsuite(monkeypatch):
     """Separation 44 m on a formation that is ~45 m apart: separation rows bind all the
-    run. The compiled loop answers while ProxSuite's last active set stays certified and
-    hands the step to Python (ProxSuite) when the active set changes."""
+    run (the plain ring: formation.layout = "auto" would fly two rings 50 m apart). The
+    compiled loop answers while ProxSuite's last active set stays certified and hands the
+    step to Python (ProxSuite) when the active set changes."""
     codes = _codes(monkeypatch)
-    sc = load_scenario("hover_mc_cable_angle").replace(**{"sim.duration_s": 20.0, "control.min_separation_m": 44.0})
+    sc = load_scenario("hover_mc_cable_angle").replace(**{"sim.duration_s": 20.0, "control.min_separation_m": 44.0, "formation.layout": "ring"})
     _, fast = _run(sc, True)
     _, slow = _run(sc, False)
     assert_same_run(fast, slow)
     assert 0 < codes.count(fl.CODE_NEED_ALLOC) < 100  # of 1000 steps: the rest certified in the kernel
+    assert fast.summary["allocation_qp_steps"] == slow.summary["allocation_qp_steps"] == codes.count(fl.CODE_NEED_ALLOC)
     assert fast.summary["stability_code"] == 0.0 and fast.summary["allocation_fallback_steps"] == 0
     assert 43.5 < fast.summary["min_separation_m"] < 44.5
 
@@ -106,8 +108,12 @@ def test_active_constraints_go_through_proxsuite(monkeypatch):
         {"wind.gust_speed_mps": 8.0, "wind.gust_from_deg": 90.0, "wind.gust_start_s": 3.0, "noise.hold_s": 0.1},
         {"control.design": "li2014"},
         {"control.design": "li2014", "helicopters.count": 6, "cable.length_m": 65.0, "payload.mass_kg": 3000.0, "payload.inertia_kgm2": []},
+        # per-cable commanded angles (two rings) on a 20 ft ISO container, both designs
+        {"helicopters.count": 8, "payload.kind": "iso20", "payload.mass_kg": 8000.0, "payload.inertia_kgm2": [], "cable.diameter_mm": 12.8},
+        {"helicopters.count": 8, "payload.kind": "iso20", "payload.mass_kg": 8000.0, "payload.inertia_kgm2": [], "cable.diameter_mm": 12.8,
+         "control.design": "li2014", "sim.duration_s": 4.0},
     ],
-    ids=["measured-frame", "no-filters", "calm", "gusty-drag-N3", "step-gust-held-noise", "li2014", "li2014-N6"],
+    ids=["measured-frame", "no-filters", "calm", "gusty-drag-N3", "step-gust-held-noise", "li2014", "li2014-N6", "two-rings-iso20", "li2014-two-rings-iso20"],
 )
 def test_options_equal_the_python_loop(overrides):
     sc = load_scenario("hover_mc_cable_angle").replace(**{"sim.duration_s": 8.0, **overrides})

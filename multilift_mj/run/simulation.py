@@ -26,7 +26,6 @@ Python loop.
 from __future__ import annotations
 
 import dataclasses
-import math
 import signal
 import threading
 import time
@@ -48,7 +47,6 @@ from multilift_mj.control.li2014_design import design_gains
 from multilift_mj.control.li2014_formation import MeasuredFormation
 from multilift_mj.control.payload import PayloadCommand, PayloadController, PayloadState
 from multilift_mj.control.trajectory import DesiredState, make_trajectory
-from multilift_mj.geometry import attachment_points
 from multilift_mj.model import ModelIndex, build_spec, model_key, set_initial_state
 from multilift_mj.physics.hooks import ForceHook
 from multilift_mj.run import step as st
@@ -113,12 +111,15 @@ class Simulation:
         ss = np.random.SeedSequence(self.seed)
         wind_ss, noise_ss = ss.spawn(2)
         self.n = sc.helicopters.count
-        self.g = attachment_points(self.n)
+        #: The formation layout (`multilift_mj.layout`): attachments (N, 3) FRD and the
+        #: per-cable commanded angles (N,) rad (all cable.angle_deg for the plain ring).
+        self.layout = sc.formation_layout()
+        self.g = self.layout.attachments.copy()
         self.k = sc.cable.stiffness_n_per_m()
         self.c = sc.cable.damping(sc.payload.mass_kg)
         self.mass = sc.payload.mass_kg
         self.J = sc.payload.inertia()
-        self.alpha = math.radians(sc.cable.angle_deg)
+        self.alpha = self.layout.angles_rad.copy()
         self.dt_c = sc.sim.control_dt_s
         self.n_sub = sc.n_substeps
         self.trajectory = make_trajectory(sc.trajectory)
@@ -167,7 +168,7 @@ class Simulation:
         self.noise_on = sc.noise.enabled
         self.noise_std = command_noise_std(sc)
         self.stop_requested = False
-        self.fallback_steps = 0
+        self.fallback_steps = self.qp_steps = self._sqp_seen = 0
 
     def _build_model(self, sc: Scenario, key: tuple) -> None:
         self.spec = build_spec(sc, self.init)
@@ -341,10 +342,11 @@ class Simulation:
         finally:
             if previous is not None:
                 signal.signal(signal.SIGINT, previous)
-        return rec.finish(status, time.perf_counter() - wall0, self.fallback_steps)
+        return rec.finish(status, time.perf_counter() - wall0, self.fallback_steps, self.qp_steps)
 
     def _loop(self, rec: Recorder, n_steps: int, progress) -> ExitStatus:
-        self.fallback_steps = 0
+        self.fallback_steps = self.qp_steps = 0
+        self._sqp_seen = self._python_solves()
         for step in range(n_steps + 1):
             status = self.python_step(rec, step, n_steps, progress)
             if status is not None:
@@ -380,10 +382,25 @@ class Simulation:
         if timed:
             self.probe.control(self, time.perf_counter() - t0)
         self.fallback_steps += not out["alloc"].feasible
+        self.qp_steps += self._needed_solver(out["alloc"])
         rec.record(step, obs, out, wind)
         self.physics_substeps(rec.track_physics)
         if progress is not None:
             progress(self.data.time)
+
+
+    def _python_solves(self) -> int:
+        return self.allocator.python_solves if self.li2014 else 0
+
+    def _needed_solver(self, res) -> bool:
+        """Whether this step's allocation needed the full solver, not a certified shortcut:
+        ProxSuite (anchored: it reports iterations, the shortcuts none) or the cone
+        allocator's Python SQP (li2014: its compiled Newton steps did not converge).
+        The same steps in both loops: the compiled loop hands exactly these to Python."""
+        if not self.li2014:
+            return res.iterations > 0
+        seen, self._sqp_seen = self._sqp_seen, self._python_solves()
+        return self._sqp_seen > seen
 
 
 def run_scenario(sc: Scenario, seed: int | None = None, progress: Callable[[float], None] | None = None, keep_on_interrupt: bool = False) -> RunResult:
