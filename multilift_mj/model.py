@@ -75,7 +75,11 @@ def model_key(sc: Scenario) -> tuple:
     scenarios with equal keys compile to the same model up to keyframe 'init', so a
     built model can be reused by setting the keyframe (`Simulation.reset`).
     tests/test_reset.py checks that the other sections leave the model unchanged."""
-    return (sc.scenario.name, sc.sim.physics_dt_s, sc.helicopters.count, sc.payload, sc.cable, sc.formation, sc.trajectory)
+    # The attachments (physics) and the cable angles (the cameras, scene.py) come from the
+    # formation layout, which also reads the required separation.
+    lay = sc.formation_layout()
+    layout = (lay.attachments.tobytes(), lay.angles_rad.tobytes())
+    return (sc.scenario.name, sc.sim.physics_dt_s, sc.helicopters.count, sc.payload, sc.cable, sc.formation, layout, sc.trajectory)
 
 
 def set_initial_state(spec: mujoco.MjSpec, m: mujoco.MjModel, sc: Scenario, init: InitialState) -> None:

@@ -98,3 +98,14 @@ def test_model_key_changes_with_the_model(override):
     init = Simulation(sc).init
     assert model_key(other) != model_key(sc)
     assert model_xml(build_spec(other, init)) != model_xml(build_spec(sc, init))
+
+
+def test_model_key_follows_the_layout_the_separation_picks():
+    """An eight-helicopter ring on 50 m cables is ~21 m apart: with 26 m required `auto`
+    picks two rings (other attachment points, another model); with 20 m it keeps the ring."""
+    sc = _short(**{"helicopters.count": 8})
+    loose = sc.replace(**{"control.min_separation_m": 20.0})
+    assert sc.formation_layout().kind != loose.formation_layout().kind
+    assert model_key(sc) != model_key(loose)
+    init = Simulation(sc).init
+    assert model_xml(build_spec(sc, init)) != model_xml(build_spec(loose, init))
