@@ -107,8 +107,9 @@ Stepping
 --------
 The physics is :class:`MultiliftPhysics`, a ``dm_control.mujoco.Physics`` that wraps the
 episode's :class:`~multilift_mj.run.Simulation`'s own ``MjModel``/``MjData`` (the same
-objects, so the model is the one ``multilift run`` compiles, by construction; each
-episode's Simulation compiles the scenario afresh and the physics re-wraps it). Each
+objects, so the model is the one ``multilift run`` compiles, by construction). One
+Simulation serves every episode: ``Simulation.reset(seed)`` returns it to the state of a
+fresh build, bit for bit, keeping the MuJoCo model, so an episode costs only its steps. Each
 control step is what one iteration of ``Simulation.run`` does, split at the point where
 the action enters:
 
@@ -135,7 +136,11 @@ is formed (where ``multilift run`` draws it) and added to the action.
 
 Episodes: episode k (0, 1, …) after ``load`` uses seed ``seed + k`` (``seed`` defaults to
 ``sim.seed``), so each is ``multilift run --seed`` of that number; controllers, wind and
-noise start fresh each episode.
+noise start fresh each episode. ``env.task.seed_next_episode(s)`` makes the next episode
+(and those after it: s + 1, …) run with seed s. Through Shimmy's Gymnasium wrapper,
+``reset(seed=s)`` (which assigns ``task._random = RandomState(s)``) seeds the next episode
+with a number drawn from that generator: the same s, the same episode. For Gymnasium,
+:mod:`multilift_mj.gym` is native (``reset(seed=s)`` is ``multilift run --seed s``).
 """
 
 from multilift_mj.env.layers import CABLE_FORCES, HELICOPTER_COMMANDS, LAYERS, WRENCH, action_bounds, observation_shapes

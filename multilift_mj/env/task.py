@@ -133,8 +133,12 @@ class MultiliftTask(control.Task):
         self.dt = sc.sim.control_dt_s
         self.cable_angle_rad = math.radians(sc.cable.angle_deg)
         self._desired_frame = sc.control.formation_reference == "desired"
-        self._pending: Simulation | None = first_simulation
-        self._episodes = 0
+        # One Simulation for every episode: `Simulation.reset(seed)` returns it to a fresh
+        # build's state, bit for bit, keeping the MuJoCo model (no rebuild per episode).
+        self._sim = first_simulation
+        self._sim_fresh = True  # built for `seed` and not flown yet
+        self._next_seed = self.seed
+        self._random_state: Any = None
         self._ep: _Episode | None = None
         self._lo, self._hi = action_bounds(sc, layer, first_simulation.g)
         self._t_max = sc.control.tension_max_N
@@ -179,11 +183,34 @@ class MultiliftTask(control.Task):
     def observation_spec(self, physics: MultiliftPhysics) -> collections.OrderedDict[str, specs.Array]:
         return collections.OrderedDict((k, specs.Array(s, np.float64, name=k)) for k, s in self._shapes.items())
 
+    def seed_next_episode(self, seed: int) -> None:
+        """The next episode runs with `seed` (the ones after it with seed + 1, …): each is
+        ``multilift run --seed`` of its number. ValueError for a negative or non-integer seed."""
+        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+            raise ValueError(f"seed = {seed!r}: must be an integer >= 0")
+        self._next_seed = int(seed)
+
+    # Shimmy's DmControlCompatibilityV0.reset(seed=s) seeds a dm_control task by assigning
+    # ``task._random = np.random.RandomState(s)``: the next episode's seed is then drawn from
+    # that generator, so the same s gives the same episode (and s ↦ seed is fixed).
+    @property
+    def _random(self) -> Any:
+        return self._random_state
+
+    @_random.setter
+    def _random(self, value: Any) -> None:
+        self._random_state = value
+        if value is not None:
+            draw = value.integers if hasattr(value, "integers") else value.randint
+            self.seed_next_episode(int(draw(0, 2**31 - 1)))
+
     def initialize_episode(self, physics: MultiliftPhysics) -> None:
-        self.episode_seed = self.seed + self._episodes
-        sim = self._pending if self._pending is not None else Simulation(self.scenario, self.episode_seed)
-        self._pending = None
-        self._episodes += 1
+        self.episode_seed = self._next_seed
+        self._next_seed += 1
+        sim = self._sim
+        if not (self._sim_fresh and sim.seed == self.episode_seed):
+            sim.reset(self.episode_seed)
+        self._sim_fresh = False
         physics.attach(sim)
         m, d = physics.model.ptr, physics.data.ptr
         self._ep = _Episode(sim, self.layer)
