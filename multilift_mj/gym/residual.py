@@ -1,0 +1,205 @@
+"""Normalised residual actions over the dm_env environment (`multilift_mj.env`), the one
+stepping code both the Gymnasium and the PettingZoo environments drive.
+
+A normalised action ``a`` ∈ [−1, 1] (flat, layer order below) becomes the physical
+command ``c = c_project + s ⊙ a``: ``c_project`` is the project's own controller at the
+layer, run on this step's observation (`multilift_mj.env.project_policy`, the episode's
+own controller objects, once per control step), and ``s`` the layer's residual scale.
+So ``a = 0`` *is* the project's controller: an episode of zero actions reproduces
+``multilift run --seed`` bit for bit. The dm_env task then clips ``c`` to its physical
+box (`multilift_mj.env` module docstring).
+
+Scales, with ``f`` = ``residual_scale`` (default 0.1), W = m_p g the payload's weight,
+r = the largest attachment radius |g_i|, N helicopters, θ_b = min(2·heli_max_tilt_deg,
+85°) the command tilt bound, m_h g the helicopter's weight:
+
+=======================  ===========  ======================================================
+layer                    flat shape   scale of each entry
+=======================  ===========  ======================================================
+``wrench``               (6,)         F_x, F_y, F_z: f·W (N); M_x, M_y, M_z: f·W·r (N·m),
+                                      allocation frame
+``cable_forces``         (3N,)        f·W/N (N) per component, rows per cable, body frame
+``helicopter_commands``  (4N,)        (ψ, θ, φ): f·θ_b (rad); T: f·(m_h g + W/N) (N);
+                                      rows per helicopter
+=======================  ===========  ======================================================
+
+For the hover (2000 kg, 4 cables, f = 0.1): ±1962 N, ±2.6e4 N·m at the wrench layer (r =
+13.3 m), ±490 N per cable-force component, ±6° and ±3.16 kN per helicopter command.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+
+from multilift_mj.config import Scenario
+from multilift_mj.constants import GRAVITY, HELI_MASS_KG
+from multilift_mj.env import CABLE_FORCES, HELICOPTER_COMMANDS, LAYERS, WRENCH, RewardConfig, load, project_policy
+from multilift_mj.env.layers import COMMAND_TILT_CAP_DEG, COMMAND_TILT_FACTOR
+from multilift_mj.geometry import attachment_points
+from multilift_mj.run import ExitStatus
+
+#: Default residual scale f (the table above).
+RESIDUAL_SCALE = 0.1
+#: Seeds drawn for unseeded episodes lie in [0, SEED_DRAW_MAX).
+SEED_DRAW_MAX = 2**31 - 1
+
+
+def scenario_overrides(overrides: Mapping[str, Any] | None, extra: Mapping[str, Any]) -> dict[str, Any]:
+    """`overrides` plus keyword overrides; ``sim__duration_s`` spells ``sim.duration_s``
+    (keyword arguments cannot hold a dot; ``**{"sim.duration_s": 2.0}`` works too)."""
+    out = dict(overrides or {})
+    for key, value in extra.items():
+        out[key.replace("__", ".")] = value
+    return out
+
+
+def check_scale(residual_scale: float) -> float:
+    """The residual scale f, finite and > 0 (ValueError naming the value otherwise)."""
+    try:
+        f = float(residual_scale)
+    except (TypeError, ValueError):
+        raise ValueError(f"residual_scale = {residual_scale!r}: must be a number > 0") from None
+    if not (math.isfinite(f) and f > 0):
+        raise ValueError(f"residual_scale = {residual_scale!r}: must be finite and > 0")
+    return f
+
+
+def reference_scales(sc: Scenario, layer: str, attachments: np.ndarray) -> np.ndarray:
+    """The unit of each flat action entry at f = 1 (module table), layer order."""
+    n = sc.helicopters.count
+    weight = sc.payload.mass_kg * GRAVITY
+    if layer == WRENCH:
+        r = float(np.linalg.norm(attachments, axis=1).max())
+        return np.array([weight] * 3 + [weight * r] * 3)
+    if layer == CABLE_FORCES:
+        return np.full(3 * n, weight / n)
+    tilt = math.radians(min(COMMAND_TILT_FACTOR * sc.control.heli_max_tilt_deg, COMMAND_TILT_CAP_DEG))
+    return np.tile([tilt, tilt, tilt, HELI_MASS_KG * GRAVITY + weight / n], n)
+
+
+class EpisodeSeeds:
+    """Which seed each episode runs with (Gymnasium's convention, made exact).
+
+    ``next(s)`` with an integer: this episode runs with seed s — ``multilift run --seed s``
+    — and the generator for later unseeded episodes is reseeded from s. ``next(None)``: a
+    seed drawn from that generator (so sub-environments of a vector environment, seeded
+    s, s + 1, …, do not replay each other's episodes); before any seed, the first
+    unseeded episode runs with `first` (the scenario's ``sim.seed`` unless given).
+    """
+
+    def __init__(self, first: int) -> None:
+        self.first = int(first)
+        self.rng: np.random.Generator | None = None
+
+    def next(self, seed: int | None) -> int:
+        if seed is None and self.rng is None:
+            seed = self.first
+        if seed is not None:
+            if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+                raise ValueError(f"seed = {seed!r}: must be an integer >= 0 or None")
+            self.rng = np.random.default_rng(int(seed))
+            return int(seed)
+        return int(self.rng.integers(0, SEED_DRAW_MAX))
+
+
+class ResidualStepper:
+    """One layer of the scenario's controller driven by normalised residuals.
+
+    Holds the dm_env environment (`multilift_mj.env.load`) and the project policy at the
+    layer; `reset(seed)` / `step(a)` return the dm_env TimeStep, and `reference` the
+    flat physical command at zero action for the current observation (zeros once the
+    episode has ended). Raises ConfigError / ValueError for a bad scenario, override,
+    layer, scale or seed.
+    """
+
+    def __init__(
+        self,
+        scenario: str | Path | Scenario,
+        layer: str,
+        overrides: Mapping[str, Any] | None,
+        seed: int | None,
+        residual_scale: float,
+        reward: RewardConfig | None,
+        max_steps: int | None = None,
+    ) -> None:
+        if layer not in LAYERS:
+            raise ValueError(f"layer = {layer!r}: must be one of {', '.join(LAYERS)}")
+        f = check_scale(residual_scale)
+        if max_steps is not None and (isinstance(max_steps, bool) or not isinstance(max_steps, (int, np.integer)) or max_steps < 1):
+            raise ValueError(f"max_steps = {max_steps!r}: must be an integer >= 1 or None")
+        self.max_steps = None if max_steps is None else int(max_steps)
+        self.env = load(scenario, layer, overrides, seed=seed, reward=reward)
+        self.task = self.env.task
+        self.scenario: Scenario = self.task.scenario
+        self.layer = layer
+        self.n = self.task.n
+        self.residual_scale = f
+        self.units = reference_scales(self.scenario, layer, attachment_points(self.n))
+        self.scale = f * self.units
+        self.size = self.scale.size
+        self._shape = self.env.action_spec().shape
+        self._policy = project_policy(self.env)
+        self.seeds = EpisodeSeeds(self.task.seed)
+        self.timestep = None
+        self.reference = np.zeros(self.size)
+        self.steps = 0
+
+    def reset(self, seed: int | None) -> Any:
+        self.task.seed_next_episode(self.seeds.next(seed))
+        self.steps = 0
+        return self._took(self.env.reset())
+
+    def step(self, action: np.ndarray) -> Any:
+        """`action`: flat (size,) normalised, finite; clipped to [−1, 1] here."""
+        if self.timestep is None or self.ended:
+            raise RuntimeError("the episode has ended (or not begun): call reset() first")
+        a = np.asarray(action, dtype=np.float64)
+        if a.shape != (self.size,):
+            raise ValueError(f"{self.layer} action: shape {a.shape}, expected ({self.size},)")
+        if not np.isfinite(a).all():
+            raise ValueError(f"{self.layer} action: non-finite values {a.tolist()}")
+        command = self.reference + self.scale * np.clip(a, -1.0, 1.0)
+        self.steps += 1
+        return self._took(self.env.step(command.reshape(self._shape)))
+
+    def _took(self, ts: Any) -> Any:
+        self.timestep = ts
+        if self.ended:
+            self.reference = np.zeros(self.size)
+        else:
+            self.reference = np.asarray(self._policy(ts), dtype=np.float64).reshape(-1)
+        return ts
+
+    @property
+    def ended(self) -> bool:
+        """The episode is over: unstable, at the scenario's duration, or after `max_steps`."""
+        return self.timestep.last() or (self.max_steps is not None and self.steps >= self.max_steps)
+
+    @property
+    def terminated(self) -> bool:
+        """The episode ended unstable (SPEC §5 stability code 1: `task.exit_status`)."""
+        return self.task.exit_status is not ExitStatus.COMPLETED
+
+    @property
+    def truncated(self) -> bool:
+        """The episode reached the scenario's duration (or `max_steps`) stable."""
+        return self.timestep is not None and self.ended and not self.terminated
+
+    def info(self) -> dict[str, Any]:
+        task = self.task
+        return {
+            "episode_seed": task.episode_seed,
+            "time_s": float(task.simulation.data.time),
+            "exit_status": task.exit_status.name,
+            "stability_code": task.stability_code,
+            "tension_lost": task.tension_lost,
+        }
+
+    def render_state(self) -> tuple[Any, np.ndarray, np.ndarray]:
+        """(MjModel, qpos, cable tensions) of the current state, for a frame renderer."""
+        sim = self.task.simulation
+        return sim.model, sim.data.qpos.copy(), np.asarray(self.timestep.observation["cable_tension"])
