@@ -20,7 +20,7 @@ LAYERS = (
     ("multilift_mj.config", "multilift_mj.catalog", "multilift_mj.control.allocation.settings", "multilift_mj.control.allocation.constraints"),
     ("multilift_mj.physics", "multilift_mj.control", "multilift_mj.model", "multilift_mj.scene", "multilift_mj.validation.reference"),
     ("multilift_mj.run",),
-    ("multilift_mj.env", "multilift_mj.sweep", "multilift_mj.validation", "multilift_mj.studies", "multilift_mj.plots", "multilift_mj.render", "multilift_mj.bench"),
+    ("multilift_mj.env", "multilift_mj.gym", "multilift_mj.marl", "multilift_mj.sweep", "multilift_mj.validation", "multilift_mj.studies", "multilift_mj.plots", "multilift_mj.render", "multilift_mj.bench"),
     ("multilift_mj.cli", "multilift_mj.__main__"),
 )
 MAX_LINES = 620

@@ -12,7 +12,7 @@ from gymnasium import spaces
 from multilift_mj.config import Scenario
 from multilift_mj.env import WRENCH, RewardConfig
 from multilift_mj.gym.observation import OBSERVATIONS, DictObservation, FeatureObservation
-from multilift_mj.gym.residual import RESIDUAL_SCALE, ResidualStepper, scenario_overrides
+from multilift_mj.gym.residual import RESIDUAL_SCALE, LiveFrames, ResidualStepper, check_seed, scenario_overrides
 
 #: Values of render_mode.
 RENDER_MODES = ("rgb_array",)
@@ -66,11 +66,7 @@ class MultiliftEnv(gymnasium.Env):
         self.render_mode = render_mode
         self.render_size = tuple(render_size)
         self.camera = camera
-        self._renderer = None
-        if render_mode is not None:
-            from multilift_mj.render import check_size
-
-            check_size(self.render_size)
+        self._frames = LiveFrames(camera, self.render_size) if render_mode is not None else None
 
     @property
     def task(self):
@@ -85,6 +81,7 @@ class MultiliftEnv(gymnasium.Env):
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[Any, dict[str, Any]]:
         """Start an episode: with `seed`, ``multilift run --seed seed``; without, a seed drawn
         from the generator of the last seed given (`residual.EpisodeSeeds`)."""
+        check_seed(seed)  # before Gymnasium's own check, which raises a non-ValueError
         super().reset(seed=seed)
         ts = self.stepper.reset(seed)
         return self._observe(ts.observation, self.stepper.reference), self.stepper.info()
@@ -96,25 +93,11 @@ class MultiliftEnv(gymnasium.Env):
         return obs, float(ts.reward), st.terminated, st.truncated, st.info()
 
     def render(self) -> np.ndarray | None:
-        """rgb_array: the current state from the chase camera, (H, W, 3) uint8, cables
-        coloured by tension (`multilift_mj.render.FrameRenderer`, offscreen)."""
-        if self.render_mode is None:
-            return None
-        if self.stepper.timestep is None:
-            raise RuntimeError("render() before reset()")
-        model, qpos, tension = self.stepper.render_state()
-        if self._renderer is None or self._renderer.model is not model:
-            from multilift_mj.render import FrameRenderer
-
-            self._close_renderer()
-            self._renderer = FrameRenderer(model, self.camera, self.render_size)
-        return self._renderer.frame(qpos, tension)
-
-    def _close_renderer(self) -> None:
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
+        """rgb_array: the current state from `camera` (default the chase camera), (H, W, 3)
+        uint8, cables coloured by tension (`multilift_mj.render.FrameRenderer`, offscreen)."""
+        return None if self._frames is None else self._frames.frame(self.stepper)
 
     def close(self) -> None:
-        self._close_renderer()
+        if self._frames is not None:
+            self._frames.close()
         super().close()

@@ -16,7 +16,7 @@ wind               3         Rᵀ w / 10 m/s (wind at the payload, mean + gust)
 tension            N         T_i / ``control.tension_max_N``
 reference          size      the project's command at this layer (the zero action's command),
                              divided by the residual unit of each entry (`residual` module
-                             table at f = 1: W, W·r; W/N; θ_b, m_h g + W/N)
+                             table at f = 1: W, J_k·1 rad/s²; W/N; θ_b, m_h g + W/N)
 heli_pos_err       3N        (``helicopter_commands`` only) r_i,ref − r_i, NED / 1 m
 heli_vel_err       3N        (``helicopter_commands`` only) v_i,ref − v_i, NED / 1 m/s
 =================  ========  =================================================================

@@ -9,22 +9,26 @@ So ``a = 0`` *is* the project's controller: an episode of zero actions reproduce
 ``multilift run --seed`` bit for bit. The dm_env task then clips ``c`` to its physical
 box (`multilift_mj.env` module docstring).
 
-Scales, with ``f`` = ``residual_scale`` (default 0.1), W = m_p g the payload's weight,
-r = the largest attachment radius |g_i|, N helicopters, θ_b = min(2·heli_max_tilt_deg,
+Scales, with ``f`` = ``residual_scale`` (default 0.1), m_p the payload's mass, W = m_p g
+its weight, J_k its principal inertias, N helicopters, θ_b = min(2·heli_max_tilt_deg,
 85°) the command tilt bound, m_h g the helicopter's weight:
 
 =======================  ===========  ======================================================
 layer                    flat shape   scale of each entry
 =======================  ===========  ======================================================
-``wrench``               (6,)         F_x, F_y, F_z: f·W (N); M_x, M_y, M_z: f·W·r (N·m),
-                                      allocation frame
+``wrench``               (6,)         F_x, F_y, F_z: f·W (N: f g of payload acceleration);
+                                      M_k: f·J_k·(1 rad/s²) (N·m: f rad/s² of angular
+                                      acceleration); allocation frame
 ``cable_forces``         (3N,)        f·W/N (N) per component, rows per cable, body frame
 ``helicopter_commands``  (4N,)        (ψ, θ, φ): f·θ_b (rad); T: f·(m_h g + W/N) (N);
                                       rows per helicopter
 =======================  ===========  ======================================================
 
-For the hover (2000 kg, 4 cables, f = 0.1): ±1962 N, ±2.6e4 N·m at the wrench layer (r =
-13.3 m), ±490 N per cable-force component, ±6° and ±3.16 kN per helicopter command.
+For the hover (2000 kg, J = (1178, 1690, 1690) kg·m², 4 cables, f = 0.1): ±1962 N and
+±118 / 169 / 169 N·m at the wrench layer, ±490 N per cable-force component, ±6° and
+±3.16 kN per helicopter command. (The moment unit is an angular acceleration, not the
+cables' moment authority N·T_max·|g_i|, which is ~40× larger: a residual that size
+destabilises the attitude loop at the first random perturbation.)
 """
 
 from __future__ import annotations
@@ -39,11 +43,12 @@ from multilift_mj.config import Scenario
 from multilift_mj.constants import GRAVITY, HELI_MASS_KG
 from multilift_mj.env import CABLE_FORCES, HELICOPTER_COMMANDS, LAYERS, WRENCH, RewardConfig, load, project_policy
 from multilift_mj.env.layers import COMMAND_TILT_CAP_DEG, COMMAND_TILT_FACTOR
-from multilift_mj.geometry import attachment_points
 from multilift_mj.run import ExitStatus
 
 #: Default residual scale f (the table above).
 RESIDUAL_SCALE = 0.1
+#: The wrench layer's moment unit at f = 1: an angular acceleration of 1 rad/s² (× J_k).
+ANGULAR_ACC_UNIT = 1.0
 #: Seeds drawn for unseeded episodes lie in [0, SEED_DRAW_MAX).
 SEED_DRAW_MAX = 2**31 - 1
 
@@ -68,17 +73,22 @@ def check_scale(residual_scale: float) -> float:
     return f
 
 
-def reference_scales(sc: Scenario, layer: str, attachments: np.ndarray) -> np.ndarray:
+def reference_scales(sc: Scenario, layer: str) -> np.ndarray:
     """The unit of each flat action entry at f = 1 (module table), layer order."""
     n = sc.helicopters.count
     weight = sc.payload.mass_kg * GRAVITY
     if layer == WRENCH:
-        r = float(np.linalg.norm(attachments, axis=1).max())
-        return np.array([weight] * 3 + [weight * r] * 3)
+        return np.concatenate([np.full(3, weight), sc.payload.inertia() * ANGULAR_ACC_UNIT])
     if layer == CABLE_FORCES:
         return np.full(3 * n, weight / n)
     tilt = math.radians(min(COMMAND_TILT_FACTOR * sc.control.heli_max_tilt_deg, COMMAND_TILT_CAP_DEG))
     return np.tile([tilt, tilt, tilt, HELI_MASS_KG * GRAVITY + weight / n], n)
+
+
+def check_seed(seed: Any) -> None:
+    """A reset seed: None or an integer >= 0 (ValueError naming the value otherwise)."""
+    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0):
+        raise ValueError(f"seed = {seed!r}: must be an integer >= 0 or None")
 
 
 class EpisodeSeeds:
@@ -96,11 +106,10 @@ class EpisodeSeeds:
         self.rng: np.random.Generator | None = None
 
     def next(self, seed: int | None) -> int:
+        check_seed(seed)
         if seed is None and self.rng is None:
             seed = self.first
         if seed is not None:
-            if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-                raise ValueError(f"seed = {seed!r}: must be an integer >= 0 or None")
             self.rng = np.random.default_rng(int(seed))
             return int(seed)
         return int(self.rng.integers(0, SEED_DRAW_MAX))
@@ -138,7 +147,7 @@ class ResidualStepper:
         self.layer = layer
         self.n = self.task.n
         self.residual_scale = f
-        self.units = reference_scales(self.scenario, layer, attachment_points(self.n))
+        self.units = reference_scales(self.scenario, layer)
         self.scale = f * self.units
         self.size = self.scale.size
         self._shape = self.env.action_spec().shape
@@ -199,7 +208,32 @@ class ResidualStepper:
             "tension_lost": task.tension_lost,
         }
 
-    def render_state(self) -> tuple[Any, np.ndarray, np.ndarray]:
-        """(MjModel, qpos, cable tensions) of the current state, for a frame renderer."""
-        sim = self.task.simulation
-        return sim.model, sim.data.qpos.copy(), np.asarray(self.timestep.observation["cable_tension"])
+
+
+class LiveFrames:
+    """Offscreen frames of a stepper's current state: `multilift_mj.render.FrameRenderer`
+    (made on first use, remade if the model changes), cables coloured by tension."""
+
+    def __init__(self, camera: str | int | None, size: tuple[int, int]) -> None:
+        from multilift_mj.render import check_size
+
+        self.camera = camera
+        self.size = check_size(size)
+        self._renderer: Any = None
+
+    def frame(self, stepper: ResidualStepper) -> np.ndarray:
+        """(H, W, 3) uint8 of the current state."""
+        if stepper.timestep is None:
+            raise RuntimeError("render() before reset()")
+        sim = stepper.task.simulation
+        if self._renderer is None or self._renderer.model is not sim.model:
+            from multilift_mj.render import FrameRenderer
+
+            self.close()
+            self._renderer = FrameRenderer(sim.model, self.camera, self.size)
+        return self._renderer.frame(sim.data.qpos.copy(), np.asarray(stepper.timestep.observation["cable_tension"]))
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
