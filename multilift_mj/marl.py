@@ -93,7 +93,8 @@ class MultiliftParallelEnv(ParallelEnv):
     ) -> None:
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode = {render_mode!r}: must be None or 'rgb_array'")
-        self.stepper = ResidualStepper(scenario, HELICOPTER_COMMANDS, scenario_overrides(overrides, more_overrides), seed, residual_scale, reward, max_cycles)
+        self.stepper = ResidualStepper(scenario, HELICOPTER_COMMANDS, scenario_overrides(overrides, more_overrides), seed, residual_scale, reward)
+        self.max_cycles = max_cycles
         self.render_mode = render_mode
         self._frames = LiveFrames(None, (640, 480)) if render_mode is not None else None
         n = self.stepper.n

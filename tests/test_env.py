@@ -249,3 +249,43 @@ def test_wrench_policy_example_runs_headless(capsys):
     assert result["steps"] == 250 and result["exit_status"] == "COMPLETED" and result["stability_code"] == 0.0
     assert -5.0 < result["return"] < 0.0
     assert result["max_pos_err_m"] < 1.0  # a plain PD holds the hover to well under a metre
+
+
+# --- seeding and resets ---------------------------------------------------------------------
+
+
+def test_seed_next_episode_and_shimmys_seeding_choose_the_episode():
+    sc = load_scenario(HOVER, {"sim.duration_s": 0.4})
+    env = menv.load(HOVER, "wrench", {"sim.duration_s": 0.4}, seed=0)
+    policy = menv.project_policy(env)
+    model = None
+    env.task.seed_next_episode(5)
+    for seed in (5, 6):  # the one after a chosen seed runs with seed + 1
+        _, qpos = _episode(env, policy)
+        assert env.task.episode_seed == seed
+        np.testing.assert_array_equal(qpos, run_scenario(sc, seed).timeseries["qpos"])
+        model = model or env.physics.model.ptr
+        assert env.physics.model.ptr is model  # reset, not rebuilt
+    # Shimmy's DmControlCompatibilityV0.reset(seed=s) assigns task._random = RandomState(s)
+    runs = []
+    for s in (9, 9, 10):
+        env.task._random = np.random.RandomState(s)
+        steps, qpos = _episode(env, policy)
+        runs.append((env.task.episode_seed, qpos))
+    assert runs[0][0] == runs[1][0] != runs[2][0]
+    np.testing.assert_array_equal(runs[0][1], runs[1][1])
+    assert not np.array_equal(runs[0][1], runs[2][1])
+    for bad in (-1, 1.5, True):
+        with pytest.raises(ValueError, match="seed"):
+            env.task.seed_next_episode(bad)
+
+
+def test_through_shimmy_reset_seed_is_honoured():
+    shimmy = pytest.importorskip("shimmy.dm_control_compatibility")  # the dev extra installs it
+    env = shimmy.DmControlCompatibilityV0(menv.load(HOVER, "wrench", {"sim.duration_s": 0.2}))
+    first = []
+    for seed in (3, 3, 4):
+        obs, _ = env.reset(seed=seed)
+        rewards = [env.step(obs["wrench_ref"])[1] for _ in range(5)]
+        first.append((env.unwrapped._env.task.episode_seed, rewards))
+    assert first[0] == first[1] and first[0][0] != first[2][0] and first[0][1] != first[2][1]
