@@ -4,9 +4,11 @@ vector environments equal to their single environments, rendering, bad input."""
 
 from __future__ import annotations
 
+import importlib.util
 import subprocess
 import sys
 import warnings
+from pathlib import Path
 
 import gymnasium
 import numpy as np
@@ -21,6 +23,7 @@ from multilift_mj.constants import GRAVITY
 from multilift_mj.gym import MultiliftEnv
 from multilift_mj.run import run_scenario
 
+ROOT = Path(__file__).resolve().parents[1]
 HOVER = "hover_mc_cable_angle"  # wind, Dryden turbulence and command noise: every RNG draw matters
 SHORT = {"sim.duration_s": 1.0}
 LAYERS = ("wrench", "cable_forces", "helicopter_commands")
@@ -246,3 +249,12 @@ def test_bad_arguments_are_one_clear_error():
         env.step(np.full(6, np.nan, np.float32))
     with pytest.raises(ValueError, match="seed"):
         env.reset(seed=-1)
+
+
+def test_throughput_example_runs_and_a_reset_costs_far_less_than_a_rebuild():
+    spec = importlib.util.spec_from_file_location("rl_throughput", ROOT / "examples" / "rl_throughput.py")
+    example = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(example)
+    assert example.single_steps_per_s(20) > 0
+    resets, builds = example.resets_per_s(10)
+    assert resets > 3 * builds  # measured ~15×: Simulation.reset keeps the compiled MuJoCo model
