@@ -54,7 +54,7 @@ from multilift_mj.config import Scenario
 from multilift_mj.constants import GRAVITY
 from multilift_mj.env import HELICOPTER_COMMANDS, RewardConfig
 from multilift_mj.gym.observation import FEATURE_BOUND, POS_UNIT_M, VEL_UNIT_MPS, WIND_UNIT_MPS
-from multilift_mj.gym.residual import RESIDUAL_SCALE, LiveFrames, ResidualStepper, scenario_overrides
+from multilift_mj.gym.residual import RESIDUAL_SCALE, LiveFrames, ResidualStepper, check_optional_int, scenario_overrides
 
 OBS_SIZE = 20
 COMMAND_SIZE = 4
@@ -114,9 +114,7 @@ class MultiliftParallelEnv(ParallelEnv):
 
     @max_cycles.setter
     def max_cycles(self, value: int | None) -> None:
-        if value is not None and (isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1):
-            raise ValueError(f"max_cycles = {value!r}: must be an integer >= 1 or None")
-        self.stepper.max_steps = None if value is None else int(value)
+        self.stepper.max_steps = check_optional_int("max_cycles", value, 1)
 
     @property
     def task(self):

@@ -88,6 +88,14 @@ def test_seeding_and_bad_input():
     assert runs[0] == runs[1] and runs[0] != runs[2]
     with pytest.raises(ValueError, match="heli_9"):
         env.step({"heli_9": np.zeros(4)})
+    capped = marl.parallel_env(HOVER, max_cycles=5)
+    capped.reset(seed=0)
+    for k in range(5):
+        assert capped.agents
+        _, _, terms, truncs, _ = capped.step({})
+    assert all(truncs.values()) and not any(terms.values()) and capped.agents == []
+    with pytest.raises(RuntimeError, match="reset"):
+        capped.step({})
     with pytest.raises(ValueError, match="max_cycles"):
         marl.parallel_env(max_cycles=0)
     with pytest.raises(ValueError, match="render_mode"):

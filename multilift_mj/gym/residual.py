@@ -85,10 +85,18 @@ def reference_scales(sc: Scenario, layer: str) -> np.ndarray:
     return np.tile([tilt, tilt, tilt, HELI_MASS_KG * GRAVITY + weight / n], n)
 
 
+def check_optional_int(name: str, value: Any, minimum: int) -> int | None:
+    """None or an integer >= minimum, as int (ValueError naming `name` and the value otherwise)."""
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
+        raise ValueError(f"{name} = {value!r}: must be an integer >= {minimum} or None")
+    return int(value)
+
+
 def check_seed(seed: Any) -> None:
-    """A reset seed: None or an integer >= 0 (ValueError naming the value otherwise)."""
-    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0):
-        raise ValueError(f"seed = {seed!r}: must be an integer >= 0 or None")
+    """A reset seed: None or an integer >= 0."""
+    check_optional_int("seed", seed, 0)
 
 
 class EpisodeSeeds:
@@ -133,14 +141,12 @@ class ResidualStepper:
         seed: int | None,
         residual_scale: float,
         reward: RewardConfig | None,
-        max_steps: int | None = None,
     ) -> None:
         if layer not in LAYERS:
             raise ValueError(f"layer = {layer!r}: must be one of {', '.join(LAYERS)}")
         f = check_scale(residual_scale)
-        if max_steps is not None and (isinstance(max_steps, bool) or not isinstance(max_steps, (int, np.integer)) or max_steps < 1):
-            raise ValueError(f"max_steps = {max_steps!r}: must be an integer >= 1 or None")
-        self.max_steps = None if max_steps is None else int(max_steps)
+        #: Steps after which an episode truncates (None: the scenario's duration only).
+        self.max_steps: int | None = None
         self.env = load(scenario, layer, overrides, seed=seed, reward=reward)
         self.task = self.env.task
         self.scenario: Scenario = self.task.scenario
