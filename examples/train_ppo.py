@@ -6,9 +6,9 @@ Task: ``multilift/StepGust4-v0`` at the ``wrench`` layer (4 helicopters, 6500 kg
 gust from the north moved to t = 0.5 s; 4 s episodes, 200 control steps), the same as
 examples/cem_residual.py. The action is a residual on the project's top-layer wrench
 (zero = the project's controller), so PPO starts from a good policy: its Gaussian policy's
-initial mean is ~0, and the initial log-std is lowered (σ = e^-1.5 ≈ 0.22) so early
-exploration does not tear the formation apart. Observations and rewards are normalised
-with ``VecNormalize``. Every `eval_every` steps the deterministic policy is flown on held-out
+initial mean is ~0, and the initial log-std is lowered (σ = e^-2 ≈ 0.14) so early
+exploration does not tear the formation apart. Rewards are normalised with
+``VecNormalize``; the features, O(1) by construction, are not. Every `eval_every` steps the deterministic policy is flown on held-out
 seeds; the curve (with the zero-residual return, the project controller, as a line) is saved
 as a PNG::
 
@@ -32,6 +32,9 @@ import multilift_mj.gym  # noqa: F401  (registers the ids)
 ENV_ID = "multilift/StepGust4-v0"
 ENV_KWARGS = {"layer": "wrench", "sim.duration_s": 4.0, "wind.gust_start_s": 0.5}
 EVAL_SEEDS = (3, 4, 5, 6)
+GAMMA = 0.98
+#: Initial log σ of the Gaussian policy: σ = e^-2 ≈ 0.14 of the residual scale.
+LOG_STD_INIT = -2.0
 
 
 def evaluate(policy, env: gymnasium.Env, seeds=EVAL_SEEDS) -> float:
@@ -49,22 +52,28 @@ def evaluate(policy, env: gymnasium.Env, seeds=EVAL_SEEDS) -> float:
 
 
 def run(timesteps: int = 200_000, envs: int = 4, eval_every: int = 10_000, seed: int = 0, out: str | Path = "renders/ppo") -> dict:
+    import torch
     from stable_baselines3 import PPO
     from stable_baselines3.common.callbacks import BaseCallback
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import SubprocVecEnv, VecNormalize
 
+    torch.set_num_threads(1)  # a 64×64 MLP: the cores are better spent on the environments
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     venv = make_vec_env(ENV_ID, n_envs=envs, seed=seed, env_kwargs=ENV_KWARGS, vec_env_cls=SubprocVecEnv if envs > 1 else None)
-    venv = VecNormalize(venv, norm_obs=True, norm_reward=True, gamma=0.99)
-    model = PPO("MlpPolicy", venv, n_steps=1024, batch_size=256, learning_rate=3e-4, gamma=0.99, policy_kwargs={"log_std_init": -1.5}, seed=seed, verbose=0)
+    # The features are O(1) by construction; normalising them would blow the near-constant
+    # ones (the project's command, the wind before the gust) up into noise. Rewards are
+    # ~1e-3 per step: normalised.
+    venv = VecNormalize(venv, norm_obs=False, norm_reward=True, gamma=GAMMA)
+    model = PPO("MlpPolicy", venv, n_steps=1024, batch_size=256, learning_rate=1e-4, gamma=GAMMA, clip_range=0.1,
+                policy_kwargs={"log_std_init": LOG_STD_INIT}, seed=seed, verbose=0)  # fmt: skip
     eval_env = gymnasium.make(ENV_ID, **ENV_KWARGS)
     zero = np.zeros(eval_env.action_space.shape, np.float32)
     baseline = evaluate(lambda o: zero, eval_env)
 
     def learnt(obs):
-        return model.predict(venv.normalize_obs(obs), deterministic=True)[0]
+        return model.predict(obs, deterministic=True)[0]
 
     curve: list[tuple[int, float]] = [(0, evaluate(learnt, eval_env))]
 
@@ -78,7 +87,8 @@ def run(timesteps: int = 200_000, envs: int = 4, eval_every: int = 10_000, seed:
     t0 = time.perf_counter()
     model.learn(total_timesteps=timesteps, callback=Evaluate())
     wall = time.perf_counter() - t0
-    curve.append((timesteps, evaluate(learnt, eval_env)))
+    if curve[-1][0] != model.num_timesteps:
+        curve.append((model.num_timesteps, evaluate(learnt, eval_env)))
     model.save(out / "ppo_wrench_residual")
     venv.save(out / "vecnormalize.pkl")
 
