@@ -109,3 +109,19 @@ def test_model_key_follows_the_layout_the_separation_picks():
     assert model_key(sc) != model_key(loose)
     init = Simulation(sc).init
     assert model_xml(build_spec(sc, init)) != model_xml(build_spec(loose, init))
+
+
+@pytest.mark.slow
+def test_sweep_bench_section_is_consistent():
+    """`multilift bench`'s sweep section on the 70-cell grid (30 s runs): every run done,
+    and its ratios are the stated quotients of its own timings."""
+    from multilift_mj.bench import sweep_bench
+
+    r = sweep_bench(runs=70, workers=2, quick=True)
+    assert r["runs"] == r["runs_ok"] == r["baseline_runs"] == 70
+    serial = r["single_run_wall_mean_s"] * r["runs"]
+    assert r["sweep_overhead_ratio"] == pytest.approx(r["sweep_wall_s"] / (serial / 2), rel=1e-12)
+    assert r["sweep_floor_ratio"] == pytest.approx(r["sweep_wall_s"] / (70 * r["physics_only_wall_s"] / 2), rel=1e-12)
+    assert r["per_run_fixed_cost_s"] == pytest.approx((r["sweep_wall_s"] * 2 - serial) / 70, rel=1e-9)
+    assert r["runs_per_s"] == pytest.approx(70 / r["sweep_wall_s"], rel=1e-12)
+    assert all(r[k] > 0 for k in ("sweep_wall_s", "single_run_wall_mean_s", "physics_only_wall_s"))
