@@ -21,6 +21,7 @@ import numpy as np
 from multilift_mj import data
 from multilift_mj.constants import GRAVITY, box_inertia
 from multilift_mj.control.allocation.settings import AllocatorSettings
+from multilift_mj.faults import Fault, fault_problem, fault_to_raw, parse_faults, set_fault_field
 
 
 #: Values of control.design.
@@ -247,6 +248,9 @@ class Scenario:
     control: ControlConfig = field(default_factory=ControlConfig)
     stability: StabilityConfig = field(default_factory=StabilityConfig)
     sweep: SweepConfig = field(default_factory=SweepConfig)
+    #: Fault events, the `[[faults]]` tables (`multilift_mj.faults`); absent from the
+    #: dict forms when there are none.
+    faults: tuple[Fault, ...] = ()
     #: Where it was loaded from (for messages); not part of the physics.
     source: str = "<defaults>"
 
@@ -257,6 +261,9 @@ class Scenario:
     def to_dict(self) -> dict[str, Any]:
         d = dataclasses.asdict(self)
         d.pop("source")
+        d.pop("faults")
+        if self.faults:
+            d["faults"] = [fault_to_raw(f) for f in self.faults]
         d["cable"]["damping_ns_per_m"] = self.cable.damping(self.payload.mass_kg)
         d["payload"]["inertia_kgm2"] = [float(x) for x in self.payload.inertia()]
         return d
@@ -266,7 +273,7 @@ class Scenario:
         return apply_overrides(self, overrides)
 
 
-_SECTIONS = {f.name: f.type for f in dataclasses.fields(Scenario) if f.name != "source"}
+_SECTIONS = {f.name: f.type for f in dataclasses.fields(Scenario) if f.name not in ("source", "faults")}
 
 
 def _section_types() -> dict[str, type]:
@@ -315,6 +322,9 @@ def _coerce(where: str, key: str, value: Any, typ: Any) -> Any:
 def _build(raw: dict[str, Any], where: str) -> Scenario:
     types = _section_types()
     sections: dict[str, Any] = {}
+    raw = dict(raw)
+    if "faults" in raw:
+        sections["faults"] = parse_faults(raw.pop("faults"), where, ConfigError)
     for sec, body in raw.items():
         if sec not in types:
             raise ConfigError(f"{where}: {sec}: unknown section (known: {', '.join(types)})")
@@ -510,10 +520,13 @@ def validate(sc: Scenario) -> None:
     _check(st.max_pos_err_m > 0, w, "stability.max_pos_err_m", st.max_pos_err_m, "must be > 0")
     _check(st.max_att_err_deg > 0, w, "stability.max_att_err_deg", st.max_att_err_deg, "must be > 0")
     _check_ranges(sc)
+    fault = fault_problem(sc.faults, sc.helicopters.count, s.duration_s, s.control_dt_s)
+    if fault is not None:
+        _check(False, w, *fault)
     sw = sc.sweep
     _check(sw.seeds >= 1, w, "sweep.seeds", sw.seeds, "must be >= 1")
     for key, values in sw.grid.items():
-        _check(key.count(".") == 1 and key.split(".")[0] in _SECTIONS and key.split(".")[0] != "sweep", w, f"sweep.grid.{key}", values, "must name a scenario key like 'wind.speed_mps'")
+        _check((key.count(".") == 1 or key.startswith("faults.")) and key.split(".")[0] in (*_SECTIONS, "faults") and key.split(".")[0] != "sweep", w, f"sweep.grid.{key}", values, "must name a scenario key like 'wind.speed_mps'")
         _check(isinstance(values, list) and len(values) > 0, w, f"sweep.grid.{key}", values, "must be a non-empty list")
         for v in values:  # each value must be valid for that key
             apply_overrides(dataclasses.replace(sc, sweep=SweepConfig()), {key: v})
@@ -565,6 +578,9 @@ def apply_overrides(sc: Scenario, overrides: dict[str, Any], where: str = "--set
     raw = sc_to_raw(sc)
     for key, value in overrides.items():
         parts = key.split(".")
+        if parts[0] == "faults":
+            set_fault_field(raw.setdefault("faults", []), key, value, where, ConfigError)
+            continue
         if len(parts) < 2 or parts[0] not in raw:
             raise ConfigError(f"{where}: {key} = {value!r}: unknown key")
         if parts[0] == "sweep" and len(parts) > 2:
@@ -579,4 +595,7 @@ def apply_overrides(sc: Scenario, overrides: dict[str, Any], where: str = "--set
 def sc_to_raw(sc: Scenario) -> dict[str, Any]:
     raw = dataclasses.asdict(sc)
     raw.pop("source")
+    raw.pop("faults")
+    if sc.faults:
+        raw["faults"] = [fault_to_raw(f) for f in sc.faults]
     return raw

@@ -106,8 +106,22 @@ def _figure(run: _Run, title: str, nrows: int, ncols: int = 1, height: float | N
     return fig, axes
 
 
+def _mark_faults(run: _Run, axes: np.ndarray) -> None:
+    """A vertical line at each fault (summary.json `faults`), labelled on the first axes."""
+    for f in run.summary.get("faults") or []:
+        t_f = f.get("t_applied_s")
+        if t_f is None:
+            continue
+        for k, ax in enumerate(np.ravel(axes)):
+            ax.axvline(t_f, color="darkorange", lw=1.2, ls="--")
+            if k == 0:
+                ax.annotate(f.get("label", f.get("kind", "fault")), (t_f, 0.02), xycoords=("data", "axes fraction"), xytext=(3, 2),
+                            textcoords="offset points", ha="left", va="bottom", color="darkorange", fontsize=8)  # fmt: skip
+
+
 def _mark_stop(run: _Run, axes: np.ndarray) -> None:
-    """A vertical line where an unstable run stopped, with the reason."""
+    """A vertical line where an unstable run stopped, with the reason (and the faults)."""
+    _mark_faults(run, axes)
     if not run.stopped_early:
         return
     t_end = float(run.t[-1])
@@ -347,6 +361,35 @@ PLOTS = {
 }
 
 
+def plot_fault_recovery(run: _Run, path: Path) -> Path:
+    """Position and attitude errors and the tensions around the first fault (faulted runs)."""
+    faults = [f for f in run.summary.get("faults") or [] if f.get("t_applied_s") is not None]
+    fig, axes = _figure(run, "Fault and recovery", 2, height=6.5)
+    t_f = faults[0]["t_applied_s"]
+    w = (run.t >= t_f - 10.0) & (run.t <= t_f + 60.0)
+    ax = axes[0, 0]
+    ax.plot(run.t[w], np.linalg.norm(run["payload_pos_des"] - run["payload_pos"], axis=1)[w], color="C0", lw=1.0, label="position error |e_p| (m)")
+    ax.plot(run.t[w], np.degrees(np.linalg.norm(_wrap(run["payload_euler_des"] - run["payload_euler"]), axis=1))[w], color="C3", lw=1.0,
+            label="attitude error |e_η| (deg)")  # fmt: skip
+    ax.axhline(1.0, color="C0", lw=0.8, ls=":")
+    ax.axhline(2.0, color="C3", lw=0.8, ls=":")
+    ax.set_ylabel("error")
+    ax.legend(fontsize=8, loc="upper right")
+    f0 = faults[0]
+    rt = f0.get("recovery_time_s")
+    ax.set_title(f"{f0.get('label', '')}: peak {f0.get('peak_pos_err_m') or float('nan'):.2f} m, {f0.get('peak_att_err_deg') or float('nan'):.2f}°; "
+                 + (f"back within 1 m and 2° after {rt:.1f} s" if rt is not None else "not back within 1 m and 2°"), fontsize=9)  # fmt: skip
+    ax = axes[1, 0]
+    cols = _colours(run.n)
+    for i in range(run.n):
+        ax.plot(run.t[w], run["tension"][w, i] / 1e3, color=cols[i], lw=1.0, label=f"cable {i + 1}")
+    ax.axhline(run.tension_max / 1e3, color="crimson", lw=1.6, label=f"capacity {run.tension_max / 1e3:.1f} kN")
+    ax.set_ylabel("tension T (kN)")
+    _legend_outside(ax, run.n + 1)
+    _mark_stop(run, axes)
+    return _save(fig, path)
+
+
 def plot_run(run_dir: str | Path) -> list[Path]:
     """Write the run's plots to run_dir/plots/*.png; returns their paths (see module docstring)."""
     run_dir = Path(run_dir)
@@ -355,4 +398,7 @@ def plot_run(run_dir: str | Path) -> list[Path]:
     run = _Run(run_dir)
     out_dir = run_dir / "plots"
     out_dir.mkdir(parents=True, exist_ok=True)
-    return [fn(run, out_dir / name) for name, fn in PLOTS.items()]
+    paths = [fn(run, out_dir / name) for name, fn in PLOTS.items()]
+    if any(f.get("t_applied_s") is not None for f in run.summary.get("faults") or []):
+        paths.append(plot_fault_recovery(run, out_dir / "fault_recovery.png"))
+    return paths

@@ -268,11 +268,31 @@ class FrameRenderer:
             [i for i in (mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_TENDON, names.cable_tendon(k)) for k in range(1, model.ntendon + 1)) if i >= 0], int
         )
 
-    def frame(self, qpos: np.ndarray, tension_N: np.ndarray | None = None) -> np.ndarray:
+    def helicopter_geoms(self, i: int) -> np.ndarray:
+        """Geom ids of helicopter i (1-based) and its child bodies (rotor)."""
+        m = self.model
+        root = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, names.heli_body(i))
+
+        def under(b: int) -> bool:
+            while b > 0:
+                if b == root:
+                    return True
+                b = int(m.body_parentid[b])
+            return False
+
+        return np.array([g for g in range(m.ngeom) if under(int(m.geom_bodyid[g]))], int)
+
+    def frame(self, qpos: np.ndarray, tension_N: np.ndarray | None = None, cable_off: np.ndarray | None = None, hidden_geoms: np.ndarray | None = None) -> np.ndarray:
+        """cable_off (N,) bool: cables a fault took (not drawn); hidden_geoms: geom ids not
+        drawn (a lost helicopter)."""
         d = self.data
         d.qpos[:] = qpos
         if tension_N is not None and len(self.cable_ids) == len(tension_N):
             self.model.tendon_rgba[self.cable_ids] = tension_rgba(tension_N)
+        if cable_off is not None and len(cable_off) == len(self.cable_ids):
+            self.model.tendon_rgba[self.cable_ids[np.asarray(cable_off, bool)], 3] = 0.0
+        if hidden_geoms is not None and len(hidden_geoms):
+            self.model.geom_rgba[hidden_geoms, 3] = 0.0
         mujoco.mj_forward(self.model, d)
         self.renderer.update_scene(d, camera=self.cam)
         return self.renderer.render()
@@ -478,11 +498,21 @@ def render_run(
     with FrameRenderer(model, camera, (width, height)) as fr, _atomic_video(output) as tmp:
         cam_name = model.camera(fr.cam).name if fr.cam >= 0 else "free"
         bar = tqdm(total=len(t_frames), unit="frame", desc=f"render {output.name}", disable=not (progress and sys.stderr.isatty()))
+        # Faults (issue 18): a failed cable is not drawn from its break; a lost helicopter
+        # is drawn peeling away for 10 s, then vanishes.
+        faults = [f for f in summary.get("faults") or [] if f.get("t_applied_s") is not None]
+        active = ts["cable_active"][rows] if "cable_active" in ts else None
+        lost = [(f["t_applied_s"] + 10.0, fr.helicopter_geoms(int(f["helicopter"]))) for f in faults if f.get("kind") == "helicopter_loss"]
+        rgba0 = model.geom_rgba.copy()
         with mediapy.VideoWriter(tmp, shape=(height, width), fps=fps, codec="h264", encoded_format="yuv420p") as writer:
             for k, tk in enumerate(t_frames):
                 tens = tension[k] if tension is not None else None
-                img = fr.frame(qpos[k], tens)
+                off = None if active is None else ~active[min(int(np.searchsorted(t, tk, side="right")) - 1, len(t) - 1) if tk >= t[0] else 0]
+                model.geom_rgba[:] = rgba0
+                gone = [g for t_gone, g in lost if tk >= t_gone]
+                img = fr.frame(qpos[k], tens, off, np.concatenate(gone) if gone else None)
                 lines = [f"{title}  [{cam_name}]", f"t = {tk:7.1f} s   {speed:g}x"]
+                lines += [f"FAULT at {f['t_applied_s']:.1f} s: {f.get('label', f.get('kind'))}" for f in faults if tk >= f["t_applied_s"]]
                 if pos is not None:
                     lines.append(f"altitude {-pos[k, 2]:6.1f} m")
                 if vel is not None:

@@ -1,6 +1,7 @@
 """TOML text from plain values (the standard library reads TOML but does not write it).
 
-Enough for scenarios: tables of scalars, lists and inline tables; `tomllib.loads` of
+Enough for scenarios: tables of scalars, lists and inline tables, arrays of tables
+(a list of dicts, ``[[faults]]``); `tomllib.loads` of
 `dumps(d)` gives `d` back (tuples as lists, NaN as NaN).
 """
 
@@ -49,8 +50,10 @@ def dumps(tables: dict[str, dict[str, Any]], header: str = "") -> str:
     """A document of [section] tables of key = value lines; `header` lines become comments."""
     lines = [f"# {line}".rstrip() for line in header.splitlines()]
     for name, body in tables.items():
-        if lines:
-            lines.append("")
-        lines.append(f"[{key(name)}]")
-        lines.extend(f"{key(k)} = {value(v)}" for k, v in body.items())
+        # An array of tables ([[name]] per entry) or one table.
+        for entry, header_line in ((b, f"[[{key(name)}]]") for b in body) if isinstance(body, list) else ((body, f"[{key(name)}]"),):
+            if lines:
+                lines.append("")
+            lines.append(header_line)
+            lines.extend(f"{key(k)} = {value(v)}" for k, v in entry.items())
     return "\n".join(lines) + "\n"

@@ -47,6 +47,9 @@ class ForceHook:
         self.tension = np.zeros(self.n)
         self.damping_tension = np.zeros(self.n)
         self.direction_mj = np.zeros((self.n, 3))
+        #: (N,) bool: cable i transmits force; `run.faults` clears an entry when the cable
+        #: breaks or its helicopter releases it (with the tendon's stiffness), read in place.
+        self.active = np.ones(self.n, dtype=np.bool_)
         self._drag_k = 0.5 * AIR_DENSITY * HELI_FLAT_PLATE_AREA_M2
         self._pb = idx.payload_body
         self._pq = idx.payload_qvel
@@ -88,7 +91,7 @@ class ForceHook:
                 d.ten_length, d.ten_velocity, cable, d.site_xpos, attach, hooks, d.xipos, d.xmat, d.qvel, d.xfrc_applied,
                 heli_bodies, heli_qvel, int(self._pb), int(self._pq), self.L0, self.k, self.c, self.wind_payload_mj,
                 self.wind_heli_mj, self._aero_on, bool(self.heli_drag), self._drag_k, self._table,
-                self.tension_buf, self._damping, self.direction_buf, self._aero_fm,
+                self.tension_buf, self._damping, self.direction_buf, self._aero_fm, self.active,
             )  # fmt: skip
         return self._state
 
@@ -113,7 +116,7 @@ class ForceHook:
         length = d.ten_length[idx.cable]
         rate = d.ten_velocity[idx.cable]
         stretch = length - self.L0
-        taut = stretch > 0.0
+        taut = (stretch > 0.0) & self.active
         td = np.where(taut & (rate > 0.0), self.c * rate, 0.0)
         self.damping_tension = td
         self.tension = np.where(taut, self.k * stretch, 0.0) + td

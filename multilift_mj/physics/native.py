@@ -99,6 +99,7 @@ class HookState(NamedTuple):
     out_damping: np.ndarray
     out_dir: np.ndarray
     out_aero: np.ndarray  # (6,) body-frame (FRD) aero force and moment
+    active: np.ndarray  # (N,) bool: the cable transmits force (False once it broke or was released)
 
 
 @njit
@@ -112,7 +113,7 @@ def hook_kernel(h):  # pragma: no cover - compiled
     at = h.aero
     table, a0, b0, inv_da, inv_db, imax, jmax, nb = at.table, at.a0, at.b0, at.inv_da, at.inv_db, at.imax, at.jmax, at.nb
     half_rho_S, ell, v_eps = at.half_rho_S, at.ell, at.v_eps
-    out_tension, out_damping, out_dir, out_aero = h.out_tension, h.out_damping, h.out_dir, h.out_aero
+    out_tension, out_damping, out_dir, out_aero, active = h.out_tension, h.out_damping, h.out_dir, h.out_aero, h.active
     n = cable_ids.shape[0]
     fx = 0.0
     fy = 0.0
@@ -129,7 +130,7 @@ def hook_kernel(h):  # pragma: no cover - compiled
         stretch = length - L0
         td = 0.0
         t = 0.0
-        if stretch > 0.0:
+        if stretch > 0.0 and active[i]:  # a failed cable's spring is off in the model too (run.faults)
             t = k * stretch
             if rate > 0.0:
                 td = c * rate

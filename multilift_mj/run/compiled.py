@@ -41,6 +41,7 @@ from multilift_mj import frames
 from multilift_mj.control import allocation as al
 from multilift_mj.control.filters import update_state
 from multilift_mj.control.cone import ConeAllocator, cone_allocate
+from multilift_mj.control.faulted import escape_references, scatter_forces, trim_desired
 from multilift_mj.control.formation import cable_geometry
 from multilift_mj.control.helicopter import invert_commands, lead_terms
 from multilift_mj.control.incremental import incremental_commands
@@ -61,10 +62,12 @@ if TYPE_CHECKING:
 #: Control steps between returns to Python (progress, Ctrl-C): 5 s of simulated time.
 CHUNK_STEPS = 250
 
-# Return codes of `_run_steps`.
-CODE_CHUNK, CODE_REFILL, CODE_HANDOFF, CODE_NEED_ALLOC, CODE_FAILED = range(5)
+# Return codes of `_run_steps` (CODE_EVENT: a fault event is due at this step boundary).
+CODE_CHUNK, CODE_REFILL, CODE_HANDOFF, CODE_NEED_ALLOC, CODE_FAILED, CODE_EVENT = range(6)
 # istate layout
-I_STEP, I_NSTEPS, I_REC_K, I_STATUS, I_LAST_CHUNK = range(5)
+I_STEP, I_NSTEPS, I_REC_K, I_STATUS, I_LAST_CHUNK, I_NEXT_EVENT = range(6)
+#: I_NEXT_EVENT when no event is left.
+NO_EVENT = 1 << 62
 
 
 def compiled_loop_supported() -> bool:
@@ -139,6 +142,11 @@ class LoopParts(NamedTuple):
     cone_alpha: np.ndarray  # (N,) commanded cable angles, rad
     formation: object  # control.li2014_formation.FormationState
     incremental: object  # control.incremental.IncrementalState
+    # faults (run.faults): the cables the allocator answers for (all of them until a fault
+    # removes one), and the helicopters that left the formation
+    alloc_idx: np.ndarray  # (M,) int64
+    escape: object  # control.faulted.EscapeState
+    trim: object  # control.faulted.TrimState: the desired attitude's trim (off unless a fault needs one)
 
 
 class Scratch(NamedTuple):
@@ -201,12 +209,15 @@ def _run_steps(p, scr, istate):  # pragma: no cover - compiled
     n = mj.heli_q.shape[0]
     des = np.empty((6, 3))
     forces = np.empty((n, 3))
+    forces_alloc = np.empty((p.alloc_idx.shape[0], 3))  # the allocator's cables
     dir_ned = np.empty((n, 3))
     while True:
         step = istate[I_STEP]
         # ---- step boundary: reasons to hand back to Python ----
         if step >= istate[I_NSTEPS]:
             return CODE_HANDOFF
+        if step >= istate[I_NEXT_EVENT]:
+            return CODE_EVENT
         if step - istate[I_LAST_CHUNK] >= CHUNK_STEPS:
             return CODE_CHUNK
         if wind_needs_noise(p.wind) or (s.noise_on and st.noise_needs_refill(p.noise, 4 * n)):
@@ -221,6 +232,7 @@ def _run_steps(p, scr, istate):  # pragma: no cover - compiled
         tension = hk.out_tension.copy()
         frames.ned_to_mj_into(hk.out_dir, dir_ned)
         sample_into(p.trajectory_kind, p.trajectory_params, t, des)
+        trim_desired(des, p.trim, t)  # = TrimmedTrajectory.sample
         # ---- Simulation.check ----
         status = st.check_state(mj.qpos, mj.qvel, mj.warning, des[0], des[3], pos, euler, s.max_pos_err_m, s.max_att_err_deg)
         if status:
@@ -233,13 +245,14 @@ def _run_steps(p, scr, istate):  # pragma: no cover - compiled
                                                               euler, omega, R_frame, p.pid.rate_alpha)  # fmt: skip
         # ---- Simulation.allocate (Python answers what the compiled allocation cannot) ----
         if p.li2014:
-            allocated = cone_allocate(p.cone, wrench, p.cone_alpha, forces)
+            allocated = cone_allocate(p.cone, wrench, p.cone_alpha, forces_alloc)
         else:
-            allocated = p.alloc_on and al.compiled_allocate(wrench, p.alloc, forces)
+            allocated = p.alloc_on and al.compiled_allocate(wrench, p.alloc, forces_alloc)
         if not allocated:
             _keep_observation(scr, pos, vel, R, euler, omega, hpos, hvel, wind, des)
             _keep_command(scr, force, moment, wrench, acc_cmd, wdot_cmd)
             return CODE_NEED_ALLOC
+        scatter_forces(forces_alloc, p.alloc_idx, forces)  # = ReducedAllocator.allocate
         # ---- Simulation.control_bottom ----
         p.pid.hold[0] = False
         if p.li2014:
@@ -252,6 +265,7 @@ def _run_steps(p, scr, istate):  # pragma: no cover - compiled
             rate, racc = st.limited_rates(p.rcg.rate, p.rcg.acc)
             ref_p, ref_v, ref_a = st.formation_references(s.desired_frame, r_cg, des[0], des[1], des[2], des[3], des[4], des[5],
                                                           R_frame, pos, vel, omega, acc_cmd, wdot_cmd, rate, racc)  # fmt: skip
+        escape_references(p.escape, t, des[0], des[1], des[2], ref_p, ref_v, ref_a)
         st.hold_heading(des[1], s.heading)
         v_air = hvel - s.heli_wind
         f_ff = st.cable_feedforward(s.measured_feedforward, s.has_cmd_force, st.cable_forces_ned(tension, dir_ned), s.cmd_force)
@@ -270,7 +284,7 @@ def _run_steps(p, scr, istate):  # pragma: no cover - compiled
             st.add_command_noise(cmds, p.noise, s.noise_std)
         st.write_controls(mj.ctrl, mj.servo_act, mj.thrust_act, cmds)
         # ---- Recorder.record ----
-        track_extremes(t, tension, rs.t_loss, rs.max_tension, rs.min_tension)
+        track_extremes(t, tension, rs.t_loss, rs.max_tension, rs.min_tension, hk.active)
         if step % rs.every == 0:
             k = istate[I_REC_K]
             record_sample(rs, k, t, pos, vel, euler, omega, des[0], des[3], hpos, hvel, tension, wind, mj.qpos, hk.out_aero,
@@ -281,7 +295,7 @@ def _run_steps(p, scr, istate):  # pragma: no cover - compiled
         for _ in range(mj.n_sub - 1):
             mj_step1(mj.m_ptr, mj.d_ptr)
             hook_kernel(hk)
-            track_extremes(_mj_time(mj), hk.out_tension, rs.t_loss, rs.max_tension, rs.min_tension)
+            track_extremes(_mj_time(mj), hk.out_tension, rs.t_loss, rs.max_tension, rs.min_tension, hk.active)
             mj_step2(mj.m_ptr, mj.d_ptr)
         istate[I_STEP] = step + 1
 
@@ -315,11 +329,13 @@ def loop_parts(sim: "Simulation", rec: "Recorder") -> LoopParts:
     else:
         soft, cone = sim.allocator, _placeholder_cone(sim)
     rcg = sim.rcg_diff.kernel_state() if sim.rcg_diff is not None else _disabled_rates(sim.n)
+    alloc_idx = getattr(sim.allocator, "active_idx", None)
+    alloc_idx = np.arange(sim.n, dtype=np.int64) if alloc_idx is None else alloc_idx
     return LoopParts(mj, step, sim.hook.kernel_state(d), sim.wind.kernel_state(), int(sim.trajectory.kind), sim.trajectory.params,
                      sim.payload_ctrl.kernel_state(), (not sim.li2014) and soft.cable_angle_rad == sim.alpha, soft.kernel_state(),
                      rcg, sim.inversion.kernel_state(with_lead=not sim.li2014), sim.cmd_noise.kernel_state(), rec.kernel_state(),
-                     sim.li2014, cone, np.full(sim.n, float(sim.alpha)), sim.li_formation.kernel_state(),
-                     sim.incremental.kernel_state())  # fmt: skip
+                     sim.li2014, cone, np.full(alloc_idx.shape[0], float(sim.alpha)), sim.li_formation.kernel_state(),
+                     sim.incremental.kernel_state(), alloc_idx, sim.escape, sim.attitude_trim)  # fmt: skip
 
 
 _PLACEHOLDER_CONES: dict = {}
@@ -352,8 +368,9 @@ class CompiledLoop:
         self.sim, self.rec, self.n_steps = sim, rec, n_steps
         self.parts = loop_parts(sim, rec)
         self.scr = Scratch.empty(sim.n)
-        self.istate = np.zeros(5, dtype=np.int64)
+        self.istate = np.zeros(6, dtype=np.int64)
         self.istate[I_LAST_CHUNK] = 0  # the step progress last ran at (chunk boundaries)
+        self.istate[I_NEXT_EVENT] = sim.faults.next_step if sim.faults is not None else NO_EVENT
 
     def _kernel(self, step: int) -> int:
         ist = self.istate
@@ -376,7 +393,12 @@ class CompiledLoop:
         while True:
             code = self._kernel(step)
             step = int(self.istate[I_STEP])
-            if code == CODE_REFILL:
+            if code == CODE_EVENT:
+                # A fault: Python changes the model and the controller, the parts follow.
+                sim.faults.apply_due(step)
+                self.parts = loop_parts(sim, rec)
+                self.istate[I_NEXT_EVENT] = sim.faults.next_step
+            elif code == CODE_REFILL:
                 sim.wind.dryden.ensure_noise()
                 sim.cmd_noise.ensure()
             elif code == CODE_CHUNK:
@@ -392,6 +414,8 @@ class CompiledLoop:
                 obs, wind, des, cmd = self._observation()
                 sim.finish_step_from(rec, step, obs, des, wind, cmd, progress)
                 step += 1
+                if sim.faults is not None and not (sim.li2014 or self.parts.alloc_on):
+                    self.parts = loop_parts(sim, rec)  # a new allocator has its cable angle now
             # At a step boundary now. The last step, or a stop request (Ctrl-C or a
             # callback): the Python step, which records the final sample.
             if code == CODE_HANDOFF or step >= self.n_steps or sim.stop_requested:

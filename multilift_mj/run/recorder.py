@@ -11,6 +11,7 @@ import numpy as np
 from multilift_mj import frames
 from multilift_mj.jit import njit
 from multilift_mj.model import model_xml
+from multilift_mj.run.recovery import DESIGN_HANDLES, fault_summaries
 from multilift_mj.run.step import ExitStatus, Observation
 
 if TYPE_CHECKING:
@@ -35,9 +36,12 @@ TIMESERIES_KEYS = (
 
 
 @njit
-def track_extremes(t: float, tension: np.ndarray, t_loss: float, max_t: np.ndarray, min_t: np.ndarray) -> None:
-    """Running per-cable tension maxima, and minima after t_loss (NaN propagates)."""
+def track_extremes(t: float, tension: np.ndarray, t_loss: float, max_t: np.ndarray, min_t: np.ndarray, active: np.ndarray) -> None:
+    """Running per-cable tension maxima, and minima after t_loss (NaN propagates), of the
+    cables still in service (`active`): a failed cable reads 0 but is not slack."""
     for i in range(tension.shape[0]):
+        if not active[i]:
+            continue
         x = tension[i]
         if x > max_t[i] or x != x:
             max_t[i] = x
@@ -73,6 +77,8 @@ class RecorderState(NamedTuple):
     heli_vel: np.ndarray
     alloc_feasible: np.ndarray
     aero_force_body: np.ndarray
+    cable_active: np.ndarray
+    active: np.ndarray  # (N,) bool, the force hook's live mask (`ForceHook.active`)
 
 
 @njit
@@ -92,6 +98,7 @@ def record_sample(rs, k, t, pos, vel, euler, omega, des_pos, des_euler, hpos, hv
         rs.aero_force_body[k, j] = aero6[j]
     for i in range(tension.shape[0]):
         rs.tension[k, i] = tension[i]
+        rs.cable_active[k, i] = rs.active[i]
         for j in range(3):
             rs.heli_pos[k, i, j] = hpos[i, j]
             rs.heli_vel[k, i, j] = hvel[i, j]
@@ -137,6 +144,8 @@ class Recorder:
             "heli_vel": np.full((K, n, 3), np.nan),
             "alloc_feasible": np.ones(K, dtype=bool),
             "aero_force_body": z3(),
+            # (K, N) bool: cable i transmitted force at that sample (False after a fault took it)
+            "cable_active": np.ones((K, n), dtype=bool),
         }
         self.k = 0
         self.t_loss = sim.sc.stability.tension_loss_after_s
@@ -146,12 +155,12 @@ class Recorder:
 
     def track_physics(self, t: float, tension: np.ndarray) -> None:
         """Per-physics-step tension extremes (a slack cable between control steps counts)."""
-        track_extremes(t, tension, self.t_loss, self.max_tension, self.min_tension)
+        track_extremes(t, tension, self.t_loss, self.max_tension, self.min_tension, self.sim.hook.active)
 
     def kernel_state(self) -> RecorderState:
         b = self.buf
         return RecorderState(int(self.every), float(self.t_loss), self.max_tension, self.min_tension,
-                             *(b[name] for name in RecorderState._fields[4:]))  # fmt: skip
+                             *(b[name] for name in RecorderState._fields[4:-1]), self.sim.hook.active)  # fmt: skip
 
     def record(self, step: int, obs: Observation, out: dict[str, Any] | None, wind: np.ndarray) -> None:
         """Record control step `step` if it falls on the recording grid (every
@@ -227,6 +236,9 @@ class Recorder:
             "allocation_fallback_steps": int(fallback_steps),
             "config": sim.sc.to_dict(),
         }
+        if sim.faults is not None:
+            faults = fault_summaries(sim, ts, diverged)
+            summary.update(faults=faults, recovered=all(f["recovered"] for f in faults), fault_designs=DESIGN_HANDLES)
         return RunResult(summary=summary, timeseries=ts, status=status, spec=sim.spec)
 
 

@@ -42,6 +42,7 @@ from multilift_mj.control.allocation import CableForceAllocator
 from multilift_mj.control.filters import FilteredDerivative
 from multilift_mj.control.formation import HelicopterReference, cable_geometry
 from multilift_mj.control.cone import ConeAllocator
+from multilift_mj.control.faulted import EscapeState, TrimState, escape_references
 from multilift_mj.control.helicopter import HelicopterController
 from multilift_mj.control.incremental import IncrementalInversion
 from multilift_mj.control.li2014_design import design_gains
@@ -54,6 +55,7 @@ from multilift_mj.physics.hooks import ForceHook
 from multilift_mj.run import step as st
 from multilift_mj.run.assembly import allocator_settings, command_noise_std, equilibrium, make_aero, make_wind
 from multilift_mj.run.compiled import CompiledLoop, compiled_loop_supported
+from multilift_mj.run.faults import FaultRunner
 from multilift_mj.run.recorder import Recorder, RunResult
 from multilift_mj.run.step import ExitStatus, NormalBlocks, Observation
 
@@ -156,6 +158,10 @@ class Simulation:
         self.noise_std = command_noise_std(sc)
         self.stop_requested = False
         self.fallback_steps = 0
+        #: Helicopters that left the formation (faults), and the scenario's fault events.
+        self.escape = EscapeState.none(self.n)
+        self.attitude_trim = TrimState.none()  # added to the desired attitude (`control.faulted.TrimmedTrajectory`)
+        self.faults = FaultRunner(self) if sc.faults else None
 
     # --- observation ---------------------------------------------------------
     def observe_state(self) -> tuple:
@@ -222,6 +228,7 @@ class Simulation:
             rate, racc = self.formation_rates(r_cg)
             ref_p, ref_v, ref_a = st.formation_references(self.desired_frame, r_cg, des.pos, des.vel, des.acc, des.euler, des.euler_rate,
                                                           des.euler_acc, R_frame, p.pos, p.vel, p.omega, cmd.acc_ned, cmd.omega_dot_body, rate, racc)  # fmt: skip
+        escape_references(self.escape, obs.t, des.pos, des.vel, des.acc, ref_p, ref_v, ref_a)
         st.hold_heading(des.vel, self.heading)
         v_air = obs.heli_vel - self.hook_wind_heli_ned
         f_ff = st.cable_feedforward(self.measured_feedforward, self.has_cmd_force, obs.cable_force_ned, self.cmd_force_ned)
@@ -334,6 +341,8 @@ class Simulation:
     def python_step(self, rec: Recorder, step: int, n_steps: int, progress) -> ExitStatus | None:
         """One control step of the loop; returns the run's final status after the last
         step or a failed check (the final sample is recorded), else None."""
+        if self.faults is not None:
+            self.faults.apply_due(step)
         obs, wind = self.begin_control_step()
         des = self.trajectory.sample(obs.t)
         status = self.check(obs, des)

@@ -34,6 +34,7 @@ from multilift_mj.config import (
     sc_to_raw,
     scenario_from_dict,
 )
+from multilift_mj.faults import Fault, get_fault_field
 
 FAIL_ENV = "MULTILIFT_SWEEP_FAIL_RUN"
 CRASH_ENV = "MULTILIFT_SWEEP_CRASH_RUN"
@@ -124,6 +125,8 @@ def derive_seed(scenario_seed: int, cell: int, replicate: int) -> int:
 
 def _field_type(key: str) -> Any:
     parts = key.split(".")
+    if parts[0] == "faults" and len(parts) == 3 and parts[1].isdigit():
+        return typing.get_type_hints(Fault).get(parts[2], str)  # the field is checked when the cell is built
     hints = typing.get_type_hints(Scenario)
     if len(parts) != 2 or parts[0] not in hints or parts[0] in ("source", "sweep"):
         raise ConfigError(f"--grid {key}: unknown key (expected section.key, e.g. wind.speed_mps)")
@@ -234,8 +237,7 @@ def plan_sweep(
         out = []
         for v in values:
             sc_v = apply_overrides(bare, {key: v}, where="--grid")
-            sec, name = key.split(".")
-            got = getattr(getattr(sc_v, sec), name)
+            got = get_fault_field(sc_v.faults, key) if key.startswith("faults.") else getattr(getattr(sc_v, key.split(".")[0]), key.split(".")[1])
             out.append(list(got) if isinstance(got, tuple) else got)
         if len({json.dumps(v) for v in out}) != len(out):
             raise ConfigError(f"--grid {key} = {values!r}: values repeat")

@@ -246,8 +246,10 @@ class CableForceAllocator:
     _qp_warm_next = _flag(FLAG_QP_WARM_NEXT)
     _out_of_reach = _flag(FLAG_OUT_OF_REACH)
 
-    def __init__(self, attachments_body: np.ndarray, settings: AllocatorSettings | None = None) -> None:
-        """attachments_body: (N, 3) FRD, m, N ≥ 3."""
+    def __init__(self, attachments_body: np.ndarray, settings: AllocatorSettings | None = None, tension_scale: np.ndarray | None = None) -> None:
+        """attachments_body: (N, 3) FRD, m, N ≥ 3. tension_scale: (N,) in (0, 1], each
+        cable's upper tension bound as a fraction of settings.tension_max_N (a helicopter
+        with degraded thrust, `run.faults`); None = every cable at tension_max_N."""
         s = AllocatorSettings() if settings is None else settings
         g = _check_attachments(attachments_body)
         self._flags = np.zeros(len(FLAG_NAMES), dtype=np.int64)
@@ -269,6 +271,14 @@ class CableForceAllocator:
         self._sqrt_w_az = math.sqrt(s.angle_weight * s.azimuth_weight_ratio)
         self._polyhedron = tension_polyhedron(s.polyhedron_azimuths, s.polyhedron_ring_polar_deg)
         self._n_tension = n * (self._polyhedron[0].shape[0] + 1)
+        # Per-cable bounds scale that cable's polyhedron facets (not its T_min row).
+        self._rhs_scale = None
+        if tension_scale is not None:
+            scale = np.asarray(tension_scale, dtype=float)
+            if scale.shape != (n,) or not np.all((scale > 0.0) & (scale <= 1.0)):
+                raise ValueError(f"tension_scale must have shape ({n},) with entries in (0, 1], got {tension_scale!r}")
+            facets = self._polyhedron[0].shape[0]
+            self._rhs_scale = np.column_stack([np.repeat(scale[:, None], facets, axis=1), np.ones(n)]).reshape(-1)
 
         self._sep = s.enforce_separation and s.min_separation_m > 0.0
         d_min = s.min_separation_m if self._sep else 1.0
@@ -346,6 +356,8 @@ class CableForceAllocator:
     def _set_cable_angle(self, alpha: float) -> None:
         """Rebuild what depends on α alone: the tension rows and the constant angle-row entries."""
         R_t, rhs_t = _tension_rows(alpha, self._dirs0, self.settings, self._polyhedron)
+        if self._rhs_scale is not None:
+            rhs_t = rhs_t * self._rhs_scale
         self._R[: self._n_tension] = R_t
         self._rhs[: self._n_tension] = rhs_t
         self._rot[:, 0, 2] = self._sqrt_w * math.sin(alpha)

@@ -99,11 +99,12 @@ class ConeAllocator:
     the soft allocator used for the first call and the fallback). cone: SQP parameters.
     """
 
-    def __init__(self, attachments_body: np.ndarray, settings: AllocatorSettings | None = None, cone: ConeSettings | None = None) -> None:
+    def __init__(self, attachments_body: np.ndarray, settings: AllocatorSettings | None = None, cone: ConeSettings | None = None,
+                 tension_scale: np.ndarray | None = None) -> None:  # fmt: skip
         s = AllocatorSettings() if settings is None else settings
         c = ConeSettings() if cone is None else cone
         self.settings, self.cone_settings = s, c
-        self.soft = CableForceAllocator(attachments_body, s)  # validates the attachments
+        self.soft = CableForceAllocator(attachments_body, s, tension_scale)  # validates the attachments (and the scale)
         g = self.soft.attachments_body
         n = g.shape[0]
         self.n_cables = n
@@ -134,7 +135,7 @@ class ConeAllocator:
             h0=np.zeros((nf, nf)), f=np.zeros(nf), mu=np.zeros(n), active=np.zeros(m_in, dtype=np.int64),
             n_active=np.zeros(1, dtype=np.int64), flags=np.zeros(1, dtype=np.int64), info=np.zeros(3),
             t_max=float(s.tension_max_N), tmin_hat=s.tension_min_N / s.tension_max_N + _BOUND_MARGIN,
-            tmax_hat=1.0 - _BOUND_MARGIN, eps=float(c.azimuth_weight), rho=float(c.augmentation),
+            tmax_hat=(1.0 - _BOUND_MARGIN) * (np.ones(n) if tension_scale is None else np.asarray(tension_scale, dtype=float)), eps=float(c.azimuth_weight), rho=float(c.augmentation),
             angle_tol=float(c.angle_tol_rad), step_tol=float(c.step_tol), max_iter=int(c.max_iter_compiled),
             max_ws=int(c.max_working_set_changes), dbeta=float(c.azimuth_step_rad), sep_on=sep_on,
             c_len=s.cable_length_m / d_min, c_k=s.tension_max_N / (s.cable_stiffness_N_per_m * d_min), d_min=float(d_min),

@@ -95,7 +95,7 @@ class ConeState(NamedTuple):
     info: np.ndarray  # float64: [angle residual rad, iterations, min predicted separation m]
     t_max: float
     tmin_hat: float
-    tmax_hat: float
+    tmax_hat: np.ndarray  # (N,) each cable's upper tension bound (units of T_max, less the margin)
     eps: float
     rho: float
     angle_tol: float
@@ -255,7 +255,7 @@ def _linearise(st, nws):
             wk.E[up, c] = -null[3 * i + 2, c]
         fz = F[3 * i + 2]
         wk.e[lo] = -fz - st.tmin_hat * st.ca[i]
-        wk.e[up] = st.tmax_hat * st.ca[i] + fz
+        wk.e[up] = st.tmax_hat[i] * st.ca[i] + fz
     if st.sep_on:
         U, rp = wk.U, wk.rp
         for i in range(n):

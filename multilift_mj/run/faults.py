@@ -1,0 +1,327 @@
+"""Applying a scenario's faults to a running `Simulation` (issue 18; the events are
+parsed and checked in `multilift_mj.faults`).
+
+Every fault is two events at control-step boundaries, before that step's `mj_step1`, so
+both loops apply it at the same step (the compiled loop returns `CODE_EVENT` there):
+
+* the *physical* event, at the first step at or after `t_s`: a cable that breaks or is
+  released stops transmitting force at once — its tendon's stiffness is set to 0 in
+  the model and the force hook's `active` entry is cleared (no damping, tension reads
+  exactly 0) — and is hidden in the live model; a lost helicopter starts to peel away
+  (`control.faulted.EscapeState`); a degraded helicopter's thrust actuator is limited to
+  `factor × HELI_MAX_THRUST_N`;
+* the *detection* event, `detection_delay_s` later (the same step when 0): the
+  controller learns of it. The allocator is rebuilt over the cables still in service
+  (`control.faulted.ReducedAllocator`), with each one's tension bound (a degraded
+  helicopter's: `faults.usable_tension_N`), separation rows over the remaining pairs (the
+  formation re-spaces), and the commanded cable angle set by `post_fault_cable_angle`; a
+  helicopter whose cable broke starts to peel away.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from multilift_mj.constants import GRAVITY
+from multilift_mj.control.allocation import CableForceAllocator
+from multilift_mj.control.cone import ConeAllocator
+from multilift_mj import frames
+from multilift_mj.control.faulted import TRIM_RAMP_S, PullFloor, ReducedAllocator, TrimmedTrajectory
+from multilift_mj.control.formation import cable_geometry
+from multilift_mj.faults import HELI_MAX_THRUST_N, Fault, usable_tension_N
+from multilift_mj.run.assembly import allocator_settings
+
+if TYPE_CHECKING:
+    from multilift_mj.run.simulation import Simulation
+
+#: Ratio of the measured peak cable tension to the allocator's hover tension that the
+#: post-fault cable angle is chosen for: issue 18 measured five helicopters on the
+#: 9500 kg transport peaking at 1.16 × (37°) and 1.17 × (30°) the hover share in
+#: turbulence; 1.25 keeps a margin on top (the measured tension overshoots the
+#: allocator's bound).
+PEAK_TO_HOVER_TENSION = 1.25
+#: Smallest cable angle the rule may command, deg (below it the cables lose the
+#: horizontal authority that holds the payload's position and yaw).
+MIN_FAULT_CABLE_ANGLE_DEG = 20.0
+#: The attitude trim (`balancing_trim`) keeps every cable's hover pull at least this, N:
+#: room for the closed loop above the lower bound (project choice; the pull of a cable
+#: that hangs on the trim moves ~1.4 N per newton of horizontal force command on the
+#: 2000 kg hover).
+TRIM_PULL_N = float(os.environ.get("ML_PULL", 2000.0))
+#: The first trim's pulls sit this fraction above T_min.
+FIRST_TRIM_MARGIN = 0.05
+#: The allocator's lower tension bound after a fault, N (project choice, below the
+#: scenario's control.tension_min_N): the cable a lost corner leaves hanging on the
+#: payload's tilt must reach an answer with a small first step of the trim.
+FAULT_TENSION_MIN_N = 300.0
+
+
+@dataclass
+class FaultRecord:
+    """One fault as it happened: the times its events were applied (s; nan = not yet)."""
+
+    fault: Fault
+    t_applied: float = math.nan
+    t_detected: float = math.nan
+
+
+@dataclass(order=True)
+class _Event:
+    step: int
+    order: int
+    detect: bool = field(compare=False)
+    k: int = field(compare=False)
+
+
+def _step_of(t_s: float, dt: float) -> int:
+    return int(math.ceil(t_s / dt - 1e-9))
+
+
+def hover_wrench(weight_N: float, trim: np.ndarray, aero_body: np.ndarray) -> np.ndarray:
+    """(6,) the wrench the cables must supply in a steady hover at attitude trim (roll,
+    pitch, 0) rad: the weight's body components, less the aero force and moment
+    aero_body (6,) FRD (taken at the level attitude)."""
+    f_body = frames.euler_to_dcm_one(trim).T @ np.array([0.0, 0.0, -weight_N])
+    return np.concatenate([f_body, np.zeros(3)]) - aero_body
+
+
+def _hover(allocator, wrench: np.ndarray, alpha_rad: float):
+    """The allocator's answer to a steady hover wrench (6,)."""
+    res = None
+    for _ in range(3):  # let the separation linearisation settle (as `assembly.equilibrium`)
+        res = allocator.allocate(wrench, alpha_rad)
+    return res
+
+
+def _score(res, bounds_N: np.ndarray) -> float:
+    """max_i PEAK_TO_HOVER_TENSION·T_i / bound_i of a hover answer (inf without one); ≤ 1 meets the rule."""
+    return float(np.max(res.tensions * PEAK_TO_HOVER_TENSION / bounds_N)) if res.feasible else math.inf
+
+
+def balancing_trim(attachments: np.ndarray, weight_N: float, alpha_rad: float, bounds_N: np.ndarray, pull_min_N: float,
+                   aero_body: np.ndarray, peak: float = 1.0) -> np.ndarray | None:  # fmt: skip
+    """The smallest payload tilt (roll, pitch, 0) rad at which the remaining cables can
+    hold the payload within the rule, or None when no tilt can.
+
+    Why a tilt: horizontal cable forces at the common attachment height h above the CG
+    make no roll or pitch moment without a net horizontal force, so in a level hover the
+    vertical pulls V_i alone balance the weight about the CG. After a fault that may have
+    no answer within the bounds — the CG on the line through two points with a third off
+    it (a corner of four lost: the third must pull 0), or a lopsided support (a corner of
+    six lost: two cables at capacity). Tilted by (φ, θ), the weight has body components
+    W (u, −v) with u = sinθ, v = sinφ cosθ, and the moment balance of the pulls becomes
+    Σ x_i V_i = h f_x + m_y, Σ y_i V_i = h f_y − m_x, Σ V_i = −f_z (f, m: the wrench
+    `hover_wrench`, aero included). The LP finds the smallest max(|u|, |v|) with every
+    pull in [pull_min_N, bound_i cos α / peak] (cables near their commanded angle α); the
+    tilt follows from (u, v)."""
+    from scipy.optimize import linprog
+
+    g = np.asarray(attachments, dtype=float)
+    m = g.shape[0]
+    h = float(-np.mean(g[:, 2]))
+    fa, ma = aero_body[:3], aero_body[3:]
+    # variables: V (m), u, v, t; the aero force and moment are opposed by the cables
+    cost = np.zeros(m + 3)
+    cost[-1] = 1.0
+    A_eq = np.zeros((3, m + 3))
+    A_eq[0, :m] = 1.0
+    A_eq[1, :m], A_eq[1, m] = g[:, 0], -h * weight_N
+    A_eq[2, :m], A_eq[2, m + 1] = g[:, 1], h * weight_N
+    b_eq = np.array([weight_N + fa[2], -h * fa[0] - ma[1], -h * fa[1] + ma[0]])
+    A_ub = np.zeros((4, m + 3))
+    for r, (j, sign) in enumerate(((m, 1.0), (m, -1.0), (m + 1, 1.0), (m + 1, -1.0))):
+        A_ub[r, j], A_ub[r, -1] = sign, -1.0
+    bounds = [(pull_min_N, b * math.cos(alpha_rad) / peak) for b in bounds_N] + [(-0.5, 0.5), (-0.5, 0.5), (0.0, None)]
+    if any(b[0] > b[1] for b in bounds[:m]):
+        return None
+    sol = linprog(cost, A_ub=A_ub, b_ub=np.zeros(4), A_eq=A_eq, b_eq=b_eq, bounds=bounds, method="highs")
+    if sol.status != 0:
+        return None
+    u, v = sol.x[m], sol.x[m + 1]
+    if max(abs(u), abs(v)) < 1e-7:  # level (round-off of the LP)
+        return np.zeros(3)
+    theta = math.asin(u)
+    return np.array([math.asin(v / math.cos(theta)), theta, 0.0])
+
+
+def post_fault_cable_angle(make, attachments: np.ndarray, alpha_deg: float, weight_N: float, bounds_N: np.ndarray,
+                           tension_min_N: float, aero_body: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:  # fmt: skip
+    """The rule for the commanded cable angle after a fault, deg, and the payload's
+    attitude trim at it (`balancing_trim`), (angle, first trim, trim):
+
+    * the angle: the largest ≤ the scenario's, in whole degrees down to
+      `MIN_FAULT_CABLE_ANGLE_DEG`, at which the new allocator's hover answer at the trim
+      keeps every cable at or below its bound / `PEAK_TO_HOVER_TENSION`, each pull at
+      least `TRIM_PULL_N` (the best angle tried when none does);
+    * the trim: the smallest tilt that allows that;
+    * the first trim: the smallest tilt with any answer (pulls ≥ T_min, tensions within
+      the bounds): the trim steps there at once and ramps on to the trim over
+      `control.faulted.TRIM_RAMP_S` — a step of the whole trim swings the payload about
+      its support line and slackens the cable that hangs on the trim.
+
+    `make()` builds a fresh allocator of the remaining cables (attachments (M, 3)), lower
+    bound tension_min_N; bounds_N (M,) their upper bounds, N; aero_body (6,) the
+    container's aero load now (FRD, level)."""
+    angle, best = alpha_deg, None
+    for angle in np.arange(alpha_deg, MIN_FAULT_CABLE_ANGLE_DEG - 1e-9, -1.0):
+        a = math.radians(angle)
+        trim = balancing_trim(attachments, weight_N, a, bounds_N, max(TRIM_PULL_N, tension_min_N), aero_body, PEAK_TO_HOVER_TENSION)
+        if trim is None:
+            continue
+        score = _score(_hover(make(), hover_wrench(weight_N, trim, aero_body), a), bounds_N)
+        if best is None or score < best[2]:
+            best = (float(angle), trim, score)
+        if score <= 1.0:
+            break
+    if best is None:  # no tilt helps: level, at the scenario's angle (the allocator falls back)
+        return alpha_deg, np.zeros(3), np.zeros(3)
+    angle, trim, _ = best
+    if os.environ.get("ML_NOFIRST"):
+        return angle, trim, trim
+    first = balancing_trim(attachments, weight_N, math.radians(angle), bounds_N, tension_min_N * (1.0 + FIRST_TRIM_MARGIN), aero_body)
+    return angle, (trim if first is None else first), trim
+
+
+class FaultRunner:
+    """The scenario's fault events for one Simulation, applied by step (module docstring)."""
+
+    def __init__(self, sim: "Simulation") -> None:
+        self.sim = sim
+        self.records = [FaultRecord(f) for f in sim.sc.faults]
+        dt = sim.dt_c
+        events = []
+        for k, f in enumerate(sim.sc.faults):
+            events.append(_Event(_step_of(f.t_s, dt), 2 * k, False, k))
+            events.append(_Event(_step_of(f.t_s + f.detection_delay_s, dt), 2 * k + 1, True, k))
+        self.events = sorted(events)
+        n = sim.n
+        #: What the controller knows: cables in service, each one's tension bound (N).
+        self.known_active = np.ones(n, dtype=bool)
+        self.bounds_N = np.full(n, float(sim.sc.control.tension_max_N))
+        self.cable_angle_deg = float(sim.sc.cable.angle_deg)
+        self.trim_rad = np.zeros(3)
+        self._aero = np.zeros(6)
+
+    @property
+    def next_step(self) -> int:
+        """The step of the next event (a large number when none is left)."""
+        return self.events[0].step if self.events else 1 << 62
+
+    def apply_due(self, step: int) -> bool:
+        """Apply every event due at `step` (before its mj_step1); whether any was."""
+        applied = False
+        while self.events and self.events[0].step <= step:
+            ev = self.events.pop(0)
+            (self._detect if ev.detect else self._apply)(ev.k)
+            applied = True
+        return applied
+
+    # --- the physics ----------------------------------------------------------------
+    def _apply(self, k: int) -> None:
+        sim, rec = self.sim, self.records[k]
+        f, i = rec.fault, rec.fault.index
+        m, idx = sim.model, sim.idx
+        rec.t_applied = float(sim.data.time)
+        if f.removes_cable:
+            cid = int(idx.cable[i])
+            m.tendon_stiffness[cid] = 0.0
+            m.tendon_damping[cid] = 0.0
+            m.tendon_rgba[cid, 3] = 0.0
+            sim.hook.active[i] = False
+        if f.kind == "helicopter_loss":  # the vehicle itself leaves, whatever the team knows
+            self._escape(i)
+        if f.kind == "thrust_degradation":
+            a = int(idx.thrust_act[i])
+            m.actuator_ctrllimited[a] = 1
+            m.actuator_ctrlrange[a] = [0.0, f.factor * HELI_MAX_THRUST_N]
+
+    def _escape(self, i: int) -> None:
+        sim = self.sim
+        if sim.escape.on[i]:
+            return
+        pos, _, _, _, _, heli_pos, _ = sim.observe_state()
+        t = float(sim.data.time)
+        sim.escape.start(i, t, heli_pos[i], pos, sim.trajectory.sample(t).pos)
+
+    # --- the controller ---------------------------------------------------------------
+    def _detect(self, k: int) -> None:
+        sim, rec = self.sim, self.records[k]
+        f, i = rec.fault, rec.fault.index
+        rec.t_detected = float(sim.data.time)
+        if f.removes_cable:
+            self.known_active[i] = False
+            self._escape(i)
+        else:
+            self.bounds_N[i] = min(self.bounds_N[i], usable_tension_N(f.factor, sim.sc.control.tension_max_N))
+        self._reallocate()
+
+    def _reallocate(self) -> None:
+        """The allocator over the cables in service, the cable angle by the rule."""
+        sim = self.sim
+        keep = np.flatnonzero(self.known_active)
+        g = sim.g[keep]
+        t_max = float(sim.sc.control.tension_max_N)
+        bounds = self.bounds_N[keep]
+        scale = None if np.all(bounds >= t_max) else bounds / t_max
+        settings = dataclasses.replace(allocator_settings(sim.sc), tension_min_N=min(FAULT_TENSION_MIN_N, sim.sc.control.tension_min_N))
+
+
+        def make():
+            return ConeAllocator(g, settings, tension_scale=scale) if sim.li2014 else CableForceAllocator(g, settings, scale)
+
+        weight = sim.mass * GRAVITY
+        aero = self._aero = self._aero_now()
+        self.cable_angle_deg, first, trim = post_fault_cable_angle(make, g, float(sim.sc.cable.angle_deg), weight, bounds, settings.tension_min_N, aero)
+        sim.alpha = math.radians(self.cable_angle_deg)
+        floor = PullFloor(g, settings.tension_min_N) if keep.size == 3 else None
+        sim.allocator = ReducedAllocator(make(), keep, sim.n, floor)
+        self.trim_rad = trim
+        self._start_trim(first, trim)
+        self._reseed_formation_rates(make, hover_wrench(weight, trim, aero), keep)
+
+    def _aero_now(self) -> np.ndarray:
+        """(6,) FRD the container's aero load at the desired velocity in the mean wind,
+        level at the desired heading (zeros without aero)."""
+        sim = self.sim
+        if sim.aero is None:
+            return np.zeros(6)
+        des = sim.trajectory.sample(float(sim.data.time))
+        R = frames.euler_to_dcm_one(np.array([0.0, 0.0, des.euler[2]]))
+        F, M = sim.aero.force_moment_body(R.T @ (des.vel - sim.wind.mean_ned))
+        return np.concatenate([F, M])
+
+    def _start_trim(self, first: np.ndarray, trim: np.ndarray) -> None:
+        """Step the desired attitude's trim to `first`, then ramp it to `trim`."""
+        sim = self.sim
+        if not sim.attitude_trim.on[0] and not np.any(trim):
+            return
+        ts = sim.attitude_trim = sim.attitude_trim._replace(ramp_s=float(os.environ.get("ML_RAMP", TRIM_RAMP_S)))
+        if isinstance(sim.trajectory, TrimmedTrajectory):
+            sim.trajectory.trim = ts
+        ts.start[:] = first
+        ts.target[:] = trim
+        ts.t0[0] = float(sim.data.time)
+        ts.on[0] = True
+        if not isinstance(sim.trajectory, TrimmedTrajectory):
+            sim.trajectory = TrimmedTrajectory(sim.trajectory, ts)
+
+    def _reseed_formation_rates(self, make, wrench: np.ndarray, keep: np.ndarray) -> None:
+        """Start the formation-rate derivative from the new allocator's hover geometry, so
+        that the jump of the allocation at a fault is not differentiated into a kick of
+        the helicopters (rates restart from zero)."""
+        sim = self.sim
+        if sim.rcg_diff is None or sim.rcg_diff.prev is None:
+            return
+        res = _hover(make(), wrench, sim.alpha)
+        forces = np.zeros((sim.n, 3))
+        forces[keep] = res.forces_body
+        r_cg = cable_geometry(forces, sim.g, sim.sc.cable.length_m, sim.k)[0]
+        sim.rcg_diff.prev[:] = r_cg
+        sim.rcg_diff.rate[:] = 0.0
+        sim.rcg_diff.acc[:] = 0.0

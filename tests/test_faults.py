@@ -1,0 +1,192 @@
+"""Faults in flight (issue 18): the [[faults]] keys, a broken cable's physics, the
+allocation over the cables that are left, the detection delay, both loops on a faulted run."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from multilift_mj.config import ConfigError, load_scenario
+from multilift_mj.control.allocation import CableForceAllocator
+from multilift_mj.control.cone import ConeAllocator
+from multilift_mj.control.faulted import PullFloor, ReducedAllocator
+from multilift_mj.constants import GRAVITY, HELI_MASS_KG
+from multilift_mj.faults import HELI_MAX_THRUST_N, usable_tension_N
+from multilift_mj.geometry import attachment_points, geometry_matrix
+from multilift_mj.physics import native
+from multilift_mj.run import Simulation
+from multilift_mj.run.assembly import allocator_settings
+from multilift_mj.run.faults import balancing_trim, hover_wrench
+from multilift_mj.run.recorder import track_extremes
+
+BREAK_1 = {"faults.1.t_s": 30.0, "faults.1.kind": "cable_break", "faults.1.cable": 1}
+W_2000 = 2000 * GRAVITY
+
+
+# --- the scenario keys ----------------------------------------------------------------------
+
+
+def test_set_adds_a_fault_and_it_round_trips():
+    sc = load_scenario("hover_mc_cable_angle", BREAK_1)
+    (f,) = sc.faults
+    assert (f.t_s, f.kind, f.index, f.detection_delay_s) == (30.0, "cable_break", 0, 0.0)
+    assert sc.to_dict()["faults"] == [{"t_s": 30.0, "kind": "cable_break", "cable": 1}]
+    assert sc.replace(**{"faults.1.t_s": 40.0}).faults[0].t_s == 40.0
+    assert "faults" not in load_scenario("hover_mc_cable_angle").to_dict()  # runs without faults keep their config
+
+
+@pytest.mark.parametrize(
+    "extra, key",
+    [
+        ({"faults.1.t_s": 500.0}, "faults.1.t_s"),  # after the run
+        ({"faults.1.t_s": -1.0}, "faults.1.t_s"),
+        ({"faults.1.cable": 5}, "faults.1.cable"),  # no cable 5 of four
+        ({"faults.1.kind": "meteor"}, "faults.1.kind"),
+        ({"faults.1.helicopter": 2}, "faults.1.helicopter"),  # a cable break names its cable
+        ({"faults.1.factor": 0.8}, "faults.1.factor"),  # only a degradation takes a factor
+        ({"faults.1.detection_delay_s": -0.1}, "faults.1.detection_delay_s"),
+        ({"faults.2.t_s": 40.0, "faults.2.kind": "helicopter_loss", "faults.2.helicopter": 2}, "faults.2.helicopter"),  # 2 of 4 left
+        ({"faults.3.t_s": 1.0}, "faults.3"),  # fault 3 without a fault 2
+    ],
+)
+def test_bad_fault_is_one_line_naming_the_key(extra, key):
+    with pytest.raises(ConfigError) as e:
+        load_scenario("hover_mc_cable_angle", {**BREAK_1, **extra})
+    assert key in str(e.value) and "\n" not in str(e.value)
+
+
+def test_degradation_factor_must_leave_thrust_beyond_own_weight():
+    with pytest.raises(ConfigError, match="factor"):
+        load_scenario("hover_mc_cable_angle", {"faults.1.t_s": 5.0, "faults.1.kind": "thrust_degradation", "faults.1.helicopter": 1, "faults.1.factor": 0.45})
+    # 0.8 of the maximum thrust leaves 0.8·53.4 kN − 26.7 kN of cable tension
+    assert usable_tension_N(0.8, 26703.0) == pytest.approx(0.8 * HELI_MAX_THRUST_N - HELI_MASS_KG * GRAVITY)
+
+
+def test_fault_time_is_sweepable():
+    from multilift_mj.sweep.plan import parse_grid_arg, plan_sweep
+
+    key, values = parse_grid_arg("faults.1.t_s=20,40,60")
+    plan = plan_sweep("fault_cable_break_4heli", grid={key: values}, seeds=1)
+    assert [t.scenario["faults"][0]["t_s"] for t in plan.tasks] == [20.0, 40.0, 60.0]
+    with pytest.raises(ConfigError):
+        plan_sweep("fault_cable_break_4heli", grid={"faults.1.cable": [1, 9]}, seeds=1)
+
+
+# --- the physics ------------------------------------------------------------------------------
+
+
+@pytest.mark.skipif(not native.AVAILABLE, reason="numba not available")
+def test_broken_cable_transmits_nothing_in_both_hook_paths():
+    sc = load_scenario("hover_mc_cable_angle", {"sim.duration_s": 1.0})
+    sim = Simulation(sc, loop="python")
+    m, d = sim.model, sim.data
+    import mujoco
+
+    mujoco.mj_step1(m, d)
+    d.ten_velocity[sim.idx.cable] = 0.3  # extending: the gated damping would act
+    sim.hook.active[0] = False
+    sim.hook(m, d)
+    native_t, native_x = sim.hook.tension.copy(), d.xfrc_applied.copy()
+    sim.hook.apply_python(d)
+    assert native_t[0] == 0.0 and sim.hook.tension[0] == 0.0 and sim.hook.damping_tension[0] == 0.0
+    assert native_t[1] > 0.0
+    np.testing.assert_allclose(sim.hook.tension, native_t, rtol=1e-12)
+    np.testing.assert_allclose(d.xfrc_applied, native_x, rtol=1e-9, atol=1e-9)
+    hb = sim.idx.heli_body[0]
+    assert np.all(native_x[hb, 3:] == 0.0)
+
+
+def test_a_failed_cable_is_not_slack():
+    max_t, min_t = np.zeros(3), np.full(3, np.inf)
+    track_extremes(5.0, np.array([0.0, 5e3, 6e3]), 1.0, max_t, min_t, np.array([False, True, True]))
+    assert math.isinf(min_t[0]) and min_t[1] == 5e3
+    track_extremes(6.0, np.array([0.0, 0.0, 6e3]), 1.0, max_t, min_t, np.array([False, True, True]))
+    assert min_t[1] == 0.0  # a cable in service that reads 0 is slack
+
+
+# --- the allocation over the cables left -------------------------------------------------------
+
+
+@pytest.mark.parametrize("design", [CableForceAllocator, ConeAllocator])
+def test_remaining_cables_meet_the_wrench_exactly(design):
+    """After cable 1 of four breaks: the failed cable's force is 0 and G·F = w to round-off,
+    over all four attachment points (the three left carry it alone)."""
+    sc = load_scenario("hover_mc_cable_angle")
+    g = attachment_points(4)
+    keep = np.array([1, 2, 3])
+    trim = balancing_trim(g[keep], W_2000, math.radians(37), np.full(3, 26703.0), 2000.0, np.zeros(6), 1.25)
+    assert trim is not None and 0.5 < math.degrees(np.linalg.norm(trim)) < 6.0
+    alloc = ReducedAllocator(design(g[keep], allocator_settings(sc)), keep, 4)
+    G = geometry_matrix(g)
+    for dw in (np.zeros(6), np.array([150.0, -80.0, 300.0, 20.0, -15.0, 40.0])):
+        w = hover_wrench(W_2000, trim, np.zeros(6)) + dw
+        res = alloc.allocate(w, math.radians(37))
+        assert res.feasible
+        assert np.all(res.forces_body[0] == 0.0) and res.tensions[0] == 0.0
+        np.testing.assert_allclose(G @ res.forces_body.reshape(-1), w, rtol=0, atol=1e-9 * np.abs(w).max())
+        assert np.all(res.tensions[keep] >= 300.0 - 1e-3)
+
+
+def test_level_hover_on_three_corners_has_no_taut_answer():
+    """Why the trim: with the CG on the line of two attachment points the third cable's
+    vertical pull must be 0 in a level hover."""
+    g = attachment_points(4)[1:]
+    assert PullFloor(g, 300.0).pulls(hover_wrench(W_2000, np.zeros(3), np.zeros(6)))[1] == pytest.approx(0.0, abs=1e-6)
+    assert balancing_trim(g, W_2000, math.radians(37), np.full(3, 26703.0), 300.0, np.zeros(6)) is not None
+
+
+@pytest.mark.parametrize("design", ["anchored", "li2014"])
+def test_fault_at_t0_allocates_as_the_reduced_team(design):
+    """A fault at t = 0 gives the same allocation as an allocator built on the N − 1
+    attachment points left (with the fault's bounds and angle rule)."""
+    sc = load_scenario("transport_6heli", {"faults.1.t_s": 0.0, "faults.1.kind": "helicopter_loss", "faults.1.helicopter": 5,
+                                           "control.design": design, "sim.duration_s": 1.0})  # fmt: skip
+    sim = Simulation(sc, loop="python")
+    sim.faults.apply_due(0)
+    keep = np.array([0, 1, 2, 3, 5])
+    settings = sim.allocator.soft.settings
+    ref = (ConeAllocator if design == "li2014" else CableForceAllocator)(attachment_points(6)[keep], settings)
+    rng = np.random.default_rng(3)
+    for _ in range(4):
+        w = np.array([0.0, 0.0, -9500 * GRAVITY, 0.0, 0.0, 0.0]) + rng.normal(0, 300, 6)
+        a, b = sim.allocator.allocate(w, sim.alpha), ref.allocate(w, sim.alpha)
+        assert a.status == b.status
+        np.testing.assert_array_equal(a.forces_body[keep], b.forces_body)
+        assert np.all(a.forces_body[4] == 0.0)
+
+
+# --- the loop ------------------------------------------------------------------------------------
+
+
+def _short_break(delay: float, loop: str, design: str = "anchored"):
+    sc = load_scenario("hover_mc_cable_angle", {"faults.1.t_s": 0.4, "faults.1.kind": "cable_break", "faults.1.cable": 1,
+                                                "faults.1.detection_delay_s": delay, "sim.duration_s": 1.2, "control.design": design})  # fmt: skip
+    sim = Simulation(sc, loop=loop)
+    return sim, sim.run()
+
+
+def test_detection_delay_is_honoured():
+    sim, res = _short_break(0.2, "python")
+    ts = res.timeseries
+    t, F = ts["t"], np.linalg.norm(ts["cable_force_cmd"][:, 0], axis=1)
+    broke, known = t >= 0.4 - 1e-9, t >= 0.6 - 1e-9
+    assert np.all(ts["tension"][broke, 0] == 0.0) and np.all(ts["tension"][~broke, 0] > 0.0)
+    assert np.array_equal(ts["cable_active"][:, 0], ~broke)
+    assert np.all(F[~known] > 1000.0)  # the controller does not know yet: it still commands cable 1
+    assert np.all(F[known] == 0.0)
+    f = res.summary["faults"][0]
+    assert f["t_applied_s"] == pytest.approx(0.4) and f["t_detected_s"] == pytest.approx(0.6)
+    assert res.summary["tension_lost"] is False  # the broken cable is not a slack one
+
+
+@pytest.mark.skipif(not native.AVAILABLE, reason="numba not available")
+@pytest.mark.parametrize("design", ["anchored", "li2014"])
+def test_compiled_and_python_loops_agree_on_a_faulted_run(design):
+    from tests.test_compiled_loop import assert_same_run
+
+    _, a = _short_break(0.1, "compiled", design)
+    _, b = _short_break(0.1, "python", design)
+    assert_same_run(a, b)
+    assert a.summary["faults"] == b.summary["faults"]
