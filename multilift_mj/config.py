@@ -23,7 +23,6 @@ from multilift_mj.constants import GRAVITY, box_inertia
 from multilift_mj.control.allocation.settings import AllocatorSettings
 from multilift_mj.faults import Fault, fault_problem, fault_to_raw, parse_faults, set_fault_field
 
-
 #: Values of control.design.
 DESIGNS = ("anchored", "li2014")
 

@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 
 from multilift_mj.config import ConfigError, load_scenario
+from multilift_mj.constants import GRAVITY, HELI_MASS_KG
 from multilift_mj.control.allocation import CableForceAllocator
 from multilift_mj.control.cone import ConeAllocator
 from multilift_mj.control.faulted import PullFloor, ReducedAllocator
-from multilift_mj.constants import GRAVITY, HELI_MASS_KG
 from multilift_mj.faults import HELI_MAX_THRUST_N, usable_tension_N
 from multilift_mj.geometry import attachment_points, geometry_matrix
 from multilift_mj.physics import native
@@ -70,6 +70,9 @@ def test_fault_time_is_sweepable():
     key, values = parse_grid_arg("faults.1.t_s=20,40,60")
     plan = plan_sweep("fault_cable_break_4heli", grid={key: values}, seeds=1)
     assert [t.scenario["faults"][0]["t_s"] for t in plan.tasks] == [20.0, 40.0, 60.0]
+    from multilift_mj.sweep.plan import task_scenario
+
+    assert [task_scenario(t).faults[0].t_s for t in plan.tasks] == [20.0, 40.0, 60.0]  # what a worker builds
     with pytest.raises(ConfigError):
         plan_sweep("fault_cable_break_4heli", grid={"faults.1.cable": [1, 9]}, seeds=1)
 
@@ -149,12 +152,17 @@ def test_fault_at_t0_allocates_as_the_reduced_team(design):
     settings = sim.allocator.soft.settings
     ref = (ConeAllocator if design == "li2014" else CableForceAllocator)(attachment_points(6)[keep], settings)
     rng = np.random.default_rng(3)
-    for _ in range(4):
+    last = None
+    for _ in range(5):
         w = np.array([0.0, 0.0, -9500 * GRAVITY, 0.0, 0.0, 0.0]) + rng.normal(0, 300, 6)
         a, b = sim.allocator.allocate(w, sim.alpha), ref.allocate(w, sim.alpha)
         assert a.status == b.status
-        np.testing.assert_array_equal(a.forces_body[keep], b.forces_body)
         assert np.all(a.forces_body[4] == 0.0)
+        if b.feasible:
+            np.testing.assert_allclose(a.forces_body[keep], b.forces_body, rtol=1e-12, atol=1e-9)  # ProxSuite: round-off
+            last = b.forces_body
+        elif last is not None:  # at the edge of the bounds the reduced team repeats its last answer (ReducedAllocator)
+            np.testing.assert_array_equal(a.forces_body[keep], last)
 
 
 # --- the loop ------------------------------------------------------------------------------------

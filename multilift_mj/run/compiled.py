@@ -31,7 +31,6 @@ allocates MuJoCo memory or changes the model.
 
 from __future__ import annotations
 
-import math
 import sys
 from typing import TYPE_CHECKING, NamedTuple
 
@@ -39,9 +38,9 @@ import numpy as np
 
 from multilift_mj import frames
 from multilift_mj.control import allocation as al
-from multilift_mj.control.filters import update_state
 from multilift_mj.control.cone import ConeAllocator, cone_allocate
 from multilift_mj.control.faulted import escape_references, scatter_forces, trim_desired
+from multilift_mj.control.filters import update_state
 from multilift_mj.control.formation import cable_geometry
 from multilift_mj.control.helicopter import invert_commands, lead_terms
 from multilift_mj.control.incremental import incremental_commands

@@ -22,16 +22,15 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import os
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import numpy as np
 
+from multilift_mj import frames
 from multilift_mj.constants import GRAVITY
 from multilift_mj.control.allocation import CableForceAllocator
 from multilift_mj.control.cone import ConeAllocator
-from multilift_mj import frames
 from multilift_mj.control.faulted import TRIM_RAMP_S, PullFloor, ReducedAllocator, TrimmedTrajectory
 from multilift_mj.control.formation import cable_geometry
 from multilift_mj.faults import HELI_MAX_THRUST_N, Fault, usable_tension_N
@@ -53,13 +52,17 @@ MIN_FAULT_CABLE_ANGLE_DEG = 20.0
 #: room for the closed loop above the lower bound (project choice; the pull of a cable
 #: that hangs on the trim moves ~1.4 N per newton of horizontal force command on the
 #: 2000 kg hover).
-TRIM_PULL_N = float(os.environ.get("ML_PULL", 2000.0))
+TRIM_PULL_N = 2000.0
 #: The first trim's pulls sit this fraction above T_min.
 FIRST_TRIM_MARGIN = 0.05
 #: The allocator's lower tension bound after a fault, N (project choice, below the
 #: scenario's control.tension_min_N): the cable a lost corner leaves hanging on the
 #: payload's tilt must reach an answer with a small first step of the trim.
 FAULT_TENSION_MIN_N = 300.0
+#: Added to control.min_separation_m in the allocator after a fault, m (project choice:
+#: the separation rows hold the *predicted* positions, and the re-spaced formation sat
+#: 0.2 m inside them in turbulence, where the nominal ones keep clear of the bound).
+FAULT_SEPARATION_MARGIN_M = 1.5
 
 
 @dataclass
@@ -75,8 +78,8 @@ class FaultRecord:
 class _Event:
     step: int
     order: int
-    detect: bool = field(compare=False)
-    k: int = field(compare=False)
+    action: str = field(compare=False)  # "apply" or "detect" fault k
+    k: int = field(compare=False, default=0)
 
 
 def _step_of(t_s: float, dt: float) -> int:
@@ -160,8 +163,9 @@ def post_fault_cable_angle(make, attachments: np.ndarray, alpha_deg: float, weig
       keeps every cable at or below its bound / `PEAK_TO_HOVER_TENSION`, each pull at
       least `TRIM_PULL_N` (the best angle tried when none does);
     * the trim: the smallest tilt that allows that;
-    * the first trim: the smallest tilt with any answer (pulls ≥ T_min, tensions within
-      the bounds): the trim steps there at once and ramps on to the trim over
+    * the first trim: the smallest tilt with any answer at the scenario's angle (pulls
+      ≥ T_min, tensions within the bounds): at detection the angle steps to the rule's
+      and the trim to the first, which ramps on to the trim over
       `control.faulted.TRIM_RAMP_S` — a step of the whole trim swings the payload about
       its support line and slackens the cable that hangs on the trim.
 
@@ -182,9 +186,7 @@ def post_fault_cable_angle(make, attachments: np.ndarray, alpha_deg: float, weig
     if best is None:  # no tilt helps: level, at the scenario's angle (the allocator falls back)
         return alpha_deg, np.zeros(3), np.zeros(3)
     angle, trim, _ = best
-    if os.environ.get("ML_NOFIRST"):
-        return angle, trim, trim
-    first = balancing_trim(attachments, weight_N, math.radians(angle), bounds_N, tension_min_N * (1.0 + FIRST_TRIM_MARGIN), aero_body)
+    first = balancing_trim(attachments, weight_N, math.radians(alpha_deg), bounds_N, tension_min_N * (1.0 + FIRST_TRIM_MARGIN), aero_body)
     return angle, (trim if first is None else first), trim
 
 
@@ -197,8 +199,8 @@ class FaultRunner:
         dt = sim.dt_c
         events = []
         for k, f in enumerate(sim.sc.faults):
-            events.append(_Event(_step_of(f.t_s, dt), 2 * k, False, k))
-            events.append(_Event(_step_of(f.t_s + f.detection_delay_s, dt), 2 * k + 1, True, k))
+            events.append(_Event(_step_of(f.t_s, dt), 2 * k, "apply", k))
+            events.append(_Event(_step_of(f.t_s + f.detection_delay_s, dt), 2 * k + 1, "detect", k))
         self.events = sorted(events)
         n = sim.n
         #: What the controller knows: cables in service, each one's tension bound (N).
@@ -218,7 +220,7 @@ class FaultRunner:
         applied = False
         while self.events and self.events[0].step <= step:
             ev = self.events.pop(0)
-            (self._detect if ev.detect else self._apply)(ev.k)
+            (self._detect if ev.action == "detect" else self._apply)(ev.k)
             applied = True
         return applied
 
@@ -269,8 +271,9 @@ class FaultRunner:
         t_max = float(sim.sc.control.tension_max_N)
         bounds = self.bounds_N[keep]
         scale = None if np.all(bounds >= t_max) else bounds / t_max
-        settings = dataclasses.replace(allocator_settings(sim.sc), tension_min_N=min(FAULT_TENSION_MIN_N, sim.sc.control.tension_min_N))
-
+        base = allocator_settings(sim.sc)
+        settings = dataclasses.replace(base, tension_min_N=min(FAULT_TENSION_MIN_N, base.tension_min_N),
+                                       min_separation_m=base.min_separation_m + (FAULT_SEPARATION_MARGIN_M if base.min_separation_m > 0 else 0.0))  # fmt: skip
 
         def make():
             return ConeAllocator(g, settings, tension_scale=scale) if sim.li2014 else CableForceAllocator(g, settings, scale)
@@ -282,8 +285,8 @@ class FaultRunner:
         floor = PullFloor(g, settings.tension_min_N) if keep.size == 3 else None
         sim.allocator = ReducedAllocator(make(), keep, sim.n, floor)
         self.trim_rad = trim
-        self._start_trim(first, trim)
-        self._reseed_formation_rates(make, hover_wrench(weight, trim, aero), keep)
+        self._start_trim(first, trim, TRIM_RAMP_S)
+        self._reseed_formation_rates(make, hover_wrench(weight, first, aero), keep)
 
     def _aero_now(self) -> np.ndarray:
         """(6,) FRD the container's aero load at the desired velocity in the mean wind,
@@ -296,12 +299,12 @@ class FaultRunner:
         F, M = sim.aero.force_moment_body(R.T @ (des.vel - sim.wind.mean_ned))
         return np.concatenate([F, M])
 
-    def _start_trim(self, first: np.ndarray, trim: np.ndarray) -> None:
-        """Step the desired attitude's trim to `first`, then ramp it to `trim`."""
+    def _start_trim(self, first: np.ndarray, trim: np.ndarray, ramp_s: float) -> None:
+        """Step the desired attitude's trim to `first`, then ramp it to `trim` over ramp_s."""
         sim = self.sim
-        if not sim.attitude_trim.on[0] and not np.any(trim):
+        if not sim.attitude_trim.on[0] and not np.any(trim) and not np.any(first):
             return
-        ts = sim.attitude_trim = sim.attitude_trim._replace(ramp_s=float(os.environ.get("ML_RAMP", TRIM_RAMP_S)))
+        ts = sim.attitude_trim = sim.attitude_trim._replace(ramp_s=float(ramp_s))
         if isinstance(sim.trajectory, TrimmedTrajectory):
             sim.trajectory.trim = ts
         ts.start[:] = first

@@ -189,6 +189,9 @@ class Recorder:
         n = sim.n
         iu, ju = np.triu_indices(n, 1)
         sep = np.linalg.norm(hp[:, iu] - hp[:, ju], axis=2)
+        # Pairs in the team only: a helicopter whose cable a fault took has left it.
+        team = ts["cable_active"]
+        sep = np.where(team[:, iu] & team[:, ju], sep, np.nan)
         interrupted = status is ExitStatus.INTERRUPTED
         diverged = status not in (ExitStatus.COMPLETED, ExitStatus.INTERRUPTED)
         self.tension_lost = bool(np.any(self.min_tension <= 0.0))

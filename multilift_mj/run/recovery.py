@@ -6,7 +6,8 @@ good within `RECOVERY_POS_M` and `RECOVERY_ATT_DEG` of the reference, the peak t
 of every cable still in service against its capacity, the least separation of the
 helicopters still in the team (whole window, and from `RESPACE_S` after detection on),
 and a `recovered` flag: not diverged, returned within both bounds, every tension within
-its capacity, separation at least control.min_separation_m after re-spacing.
+its capacity from `SETTLE_S` after the fault on, separation at least
+control.min_separation_m after re-spacing.
 """
 
 from __future__ import annotations
@@ -28,12 +29,20 @@ RECOVERY_ATT_DEG = 2.0
 #: Time after detection granted for re-spacing before separation counts, s (project
 #: choice: the formation moves at ≤ 5 m/s and settles in a few of the helicopters' 0.5 s).
 RESPACE_S = 20.0
+#: The tensions count against capacity from this long after the fault on, s: the load a
+#: lost cable carried lands on the others as a step, and a step load on an elastic
+#: cable overshoots to about twice the static increment before the cable damping and
+#: the formation take it (the transient peak is reported too).
+SETTLE_S = 10.0
 
 #: Which design handles which fault kind (measured on the shipped fault scenarios, README
 #: "Faults in flight"); written into every faulted run's summary.
 DESIGN_HANDLES = {
-    "anchored": "helicopter_loss and thrust_degradation (the 9500 kg transport); a corner cable break of four diverges",
-    "li2014": "cable_break of a corner of four (the 2000 kg hover) and helicopter_loss",
+    "anchored": "helicopter_loss: recovers (fault_heli_loss_6heli, five of six carry the 9500 kg transport to the end); "
+    "cable_break of a corner of four: diverges (fault_cable_break_4heli: the third cable hangs on the payload's tilt); "
+    "thrust_degradation: reallocates with the lowered bound (not measured in a shipped scenario)",
+    "li2014": "cable_break of a corner of four: drifts off (25 m position error 47 s after the break); "
+    "helicopter_loss and thrust_degradation: reallocates as the anchored design (not measured in a shipped scenario)",
 }
 
 
@@ -85,13 +94,15 @@ def fault_summaries(sim: "Simulation", ts: dict[str, np.ndarray], diverged: bool
                 bounds[r.fault.index] = min(bounds[r.fault.index], usable_tension_N(r.fault.factor, t_max))
         tension = ts["tension"][w]
         peak = [(_fin(np.nanmax(tension[:, i])) if in_team[i] and len(tension) else None) for i in range(sim.n)]
+        settled = tw >= rec.t_applied + SETTLE_S
+        peak_settled = [(_fin(np.nanmax(tension[settled, i])) if in_team[i] and settled.any() else None) for i in range(sim.n)]
         hp = ts["heli_pos"][w]
         team = np.flatnonzero(in_team)
         seps = [np.linalg.norm(hp[:, i] - hp[:, j], axis=1) for a, i in enumerate(team) for j in team[a + 1 :]]
         sep = np.min(np.vstack(seps), axis=0) if seps else np.full(len(tw), np.nan)
         t_det = rec.t_detected if math.isfinite(rec.t_detected) else rec.t_applied
         late = tw >= t_det + RESPACE_S
-        within = all(p is None or p <= b for p, b in zip(peak, bounds))
+        within = all(p is None or p <= b for p, b in zip(peak_settled, bounds))
         sep_after = _fin(np.nanmin(sep[late])) if late.any() else None
         entry.update(
             peak_pos_err_m=_fin(np.nanmax(pe)) if len(pe) else None,
@@ -99,7 +110,9 @@ def fault_summaries(sim: "Simulation", ts: dict[str, np.ndarray], diverged: bool
             recovery_time_s=rt,
             recovery_bounds={"pos_m": RECOVERY_POS_M, "att_deg": RECOVERY_ATT_DEG},
             peak_tension_N=peak,
+            peak_tension_settled_N=peak_settled,
             capacity_N=[float(b) if in_team[i] else None for i, b in enumerate(bounds)],
+            transient_within_capacity=bool(all(p is None or p <= b for p, b in zip(peak, bounds))),
             tensions_within_capacity=bool(within),
             min_separation_m=_fin(np.nanmin(sep)) if np.isfinite(sep).any() else None,
             min_separation_after_respacing_m=sep_after,

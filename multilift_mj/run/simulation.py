@@ -39,10 +39,10 @@ import numpy as np
 from multilift_mj import frames
 from multilift_mj.config import Scenario
 from multilift_mj.control.allocation import CableForceAllocator
-from multilift_mj.control.filters import FilteredDerivative
-from multilift_mj.control.formation import HelicopterReference, cable_geometry
 from multilift_mj.control.cone import ConeAllocator
 from multilift_mj.control.faulted import EscapeState, TrimState, escape_references
+from multilift_mj.control.filters import FilteredDerivative
+from multilift_mj.control.formation import HelicopterReference, cable_geometry
 from multilift_mj.control.helicopter import HelicopterController
 from multilift_mj.control.incremental import IncrementalInversion
 from multilift_mj.control.li2014_design import design_gains

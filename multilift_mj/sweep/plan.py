@@ -79,7 +79,7 @@ def task_scenario(task: RunTask) -> Scenario:
 
     A custom aero table travels as text and is written once per worker machine to its
     temp folder under its content hash."""
-    raw = {sec: dict(body) for sec, body in task.scenario.items()}
+    raw = {sec: [dict(b) for b in body] if isinstance(body, list) else dict(body) for sec, body in task.scenario.items()}  # [[faults]]: a list
     if task.aero_table_csv:
         import tempfile
 
