@@ -38,7 +38,8 @@ SETTLE_S = 10.0
 #: Which design handles which fault kind (measured on the shipped fault scenarios, README
 #: "Faults in flight"); written into every faulted run's summary.
 DESIGN_HANDLES = {
-    "anchored": "helicopter_loss: recovers (fault_heli_loss_6heli, five of six carry the 9500 kg transport to the end); "
+    "anchored": "helicopter_loss: recovers for a corner helicopter of six (1 or 3: five carry the 9500 kg transport to "
+    "the end, fault_heli_loss_6heli), diverges for a mid-side one (5: the rule's 11° step of the cable angle); "
     "cable_break of a corner of four: diverges (fault_cable_break_4heli: the third cable hangs on the payload's tilt); "
     "thrust_degradation: reallocates with the lowered bound (not measured in a shipped scenario)",
     "li2014": "cable_break of a corner of four: drifts off (25 m position error 47 s after the break); "
@@ -102,7 +103,7 @@ def fault_summaries(sim: "Simulation", ts: dict[str, np.ndarray], diverged: bool
         sep = np.min(np.vstack(seps), axis=0) if seps else np.full(len(tw), np.nan)
         t_det = rec.t_detected if math.isfinite(rec.t_detected) else rec.t_applied
         late = tw >= t_det + RESPACE_S
-        within = all(p is None or p <= b for p, b in zip(peak_settled, bounds))
+        within = bool(settled.any()) and all(p is None or p <= b for p, b in zip(peak_settled, bounds))
         sep_after = _fin(np.nanmin(sep[late])) if late.any() else None
         entry.update(
             peak_pos_err_m=_fin(np.nanmax(pe)) if len(pe) else None,
