@@ -160,7 +160,7 @@ def test_fault_at_t0_allocates_as_the_reduced_team(design):
         assert np.all(a.forces_body[4] == 0.0)
         if b.feasible:
             np.testing.assert_allclose(a.forces_body[keep], b.forces_body, rtol=1e-12, atol=1e-9)  # ProxSuite: round-off
-            last = b.forces_body
+            last = a.forces_body[keep]
         elif last is not None:  # at the edge of the bounds the reduced team repeats its last answer (ReducedAllocator)
             np.testing.assert_array_equal(a.forces_body[keep], last)
 

@@ -80,7 +80,7 @@ def test_scenarios_show_prints_every_key_and_loads_back(tmp_path):
     raw = tomllib.loads(p.stdout)
     defaults = Scenario()
     for f in dataclasses.fields(Scenario):
-        if f.name != "source":
+        if f.name not in ("source", "faults"):  # [[faults]] appear only where given
             assert set(raw[f.name]) == {g.name for g in dataclasses.fields(getattr(defaults, f.name))}, f.name
     assert _same(scenario_from_dict(raw), load_scenario("transport_4heli", {"wind.speed_mps": 8.0}))
     # Copied to a file, it runs by path: the same scenario.
