@@ -198,3 +198,35 @@ def test_compiled_and_python_loops_agree_on_a_faulted_run(design):
     _, b = _short_break(0.1, "python", design)
     assert_same_run(a, b)
     assert a.summary["faults"] == b.summary["faults"]
+
+
+def test_thrust_degradation_limits_the_actuator_and_the_cable_bound():
+    """A helicopter at 0.8 of its thrust: its thrust actuator is capped at 0.8 × 53.4 kN and
+    the allocator keeps its cable at or below what is left after its own weight."""
+    sc = load_scenario("transport_6heli", {"faults.1.t_s": 0.0, "faults.1.kind": "thrust_degradation", "faults.1.helicopter": 2,
+                                           "faults.1.factor": 0.8, "sim.duration_s": 1.0})  # fmt: skip
+    sim = Simulation(sc, loop="python")
+    sim.faults.apply_due(0)
+    a = sim.idx.thrust_act[1]
+    assert sim.model.actuator_ctrllimited[a] == 1 and sim.model.actuator_ctrlrange[a, 1] == pytest.approx(0.8 * HELI_MAX_THRUST_N)
+    bound = usable_tension_N(0.8, sc.control.tension_max_N)
+    res = sim.allocator.allocate(np.array([0.0, 0.0, -9500 * GRAVITY, 0.0, 0.0, 0.0]), sim.alpha)
+    assert res.feasible and res.tensions[1] <= bound and res.tensions.max() > bound  # the others take the rest
+
+
+def test_a_broken_cable_spring_is_off_in_the_model():
+    import mujoco
+
+    sc = load_scenario("hover_mc_cable_angle", {**BREAK_1, "faults.1.t_s": 0.0, "sim.duration_s": 1.0})
+    sim = Simulation(sc, loop="python")
+    cid = sim.idx.cable[0]
+    mujoco.mj_forward(sim.model, sim.data)
+    stretched = sim.data.ten_length[cid] > sc.cable.length_m
+    sim.faults.apply_due(0)
+    mujoco.mj_forward(sim.model, sim.data)
+    assert stretched and sim.model.tendon_stiffness[cid] == 0.0 and sim.model.tendon_rgba[cid, 3] == 0.0
+    # The other cables' springs still act: the passive force is that of cables 2–4 alone.
+    f_all = sim.data.qfrc_passive.copy()
+    sim.model.tendon_stiffness[sim.idx.cable[1:]] = 0.0
+    mujoco.mj_forward(sim.model, sim.data)
+    assert np.abs(f_all).max() > 1e3 and np.allclose(sim.data.qfrc_passive, 0.0, atol=1e-9)
