@@ -230,3 +230,22 @@ def test_a_broken_cable_spring_is_off_in_the_model():
     sim.model.tendon_stiffness[sim.idx.cable[1:]] = 0.0
     mujoco.mj_forward(sim.model, sim.data)
     assert np.abs(f_all).max() > 1e3 and np.allclose(sim.data.qfrc_passive, 0.0, atol=1e-9)
+
+
+def test_undo_puts_the_model_and_the_parts_back():
+    """For a simulation run again from its start (`Simulation.reset`): every fault's change
+    to the model and to the parts is undone, and the events are planned afresh."""
+    sc = load_scenario("hover_mc_cable_angle", {**BREAK_1, "faults.1.t_s": 0.0, "faults.2.t_s": 0.0, "faults.2.kind": "thrust_degradation",
+                                                "faults.2.helicopter": 3, "faults.2.factor": 0.8, "sim.duration_s": 1.0})  # fmt: skip
+    sim = Simulation(sc, loop="python")
+    m = sim.model
+    before = [a.copy() for a in (m.tendon_stiffness, m.tendon_damping, m.tendon_rgba, m.actuator_ctrllimited, m.actuator_ctrlrange)]
+    allocator, alpha, trajectory = sim.allocator, sim.alpha, sim.trajectory
+    sim.faults.apply_due(0)
+    assert m.tendon_stiffness[sim.idx.cable[0]] == 0.0 and sim.allocator is not allocator and not sim.faults.events
+    sim.faults.undo()
+    after = (m.tendon_stiffness, m.tendon_damping, m.tendon_rgba, m.actuator_ctrllimited, m.actuator_ctrlrange)
+    assert all(np.array_equal(a, b) for a, b in zip(before, after))
+    assert sim.hook.active.all() and not sim.escape.on.any() and not sim.attitude_trim.on[0]
+    assert (sim.allocator, sim.alpha, sim.trajectory) == (allocator, alpha, trajectory)
+    assert sim.faults.next_step == 0 and len(sim.faults.events) == 4

@@ -195,6 +195,13 @@ class FaultRunner:
 
     def __init__(self, sim: "Simulation") -> None:
         self.sim = sim
+        # What the faults change in the simulation, to put back (`undo`).
+        self._model_saved: list[tuple[np.ndarray, tuple, np.ndarray]] = []
+        self._sim_saved = (sim.allocator, sim.alpha, sim.trajectory)
+        self._plan()
+
+    def _plan(self) -> None:
+        sim = self.sim
         self.records = [FaultRecord(f) for f in sim.sc.faults]
         dt = sim.dt_c
         events = []
@@ -224,6 +231,23 @@ class FaultRunner:
             applied = True
         return applied
 
+    def undo(self) -> None:
+        """Put the model and the simulation's parts back as they were before any fault and
+        plan the events afresh (a simulation that is run again from its start)."""
+        sim = self.sim
+        for arr, where, value in reversed(self._model_saved):
+            arr[where] = value
+        self._model_saved.clear()
+        sim.hook.active[:] = True
+        sim.escape.on[:] = False
+        sim.attitude_trim.on[0] = False
+        sim.allocator, sim.alpha, sim.trajectory = self._sim_saved
+        self._plan()
+
+    def _set_model(self, arr: np.ndarray, where, value) -> None:
+        self._model_saved.append((arr, where, np.array(arr[where], copy=True)))
+        arr[where] = value
+
     # --- the physics ----------------------------------------------------------------
     def _apply(self, k: int) -> None:
         sim, rec = self.sim, self.records[k]
@@ -232,16 +256,16 @@ class FaultRunner:
         rec.t_applied = float(sim.data.time)
         if f.removes_cable:
             cid = int(idx.cable[i])
-            m.tendon_stiffness[cid] = 0.0
-            m.tendon_damping[cid] = 0.0
-            m.tendon_rgba[cid, 3] = 0.0
+            self._set_model(m.tendon_stiffness, cid, 0.0)
+            self._set_model(m.tendon_damping, cid, 0.0)
+            self._set_model(m.tendon_rgba, (cid, 3), 0.0)
             sim.hook.active[i] = False
         if f.kind == "helicopter_loss":  # the vehicle itself leaves, whatever the team knows
             self._escape(i)
         if f.kind == "thrust_degradation":
             a = int(idx.thrust_act[i])
-            m.actuator_ctrllimited[a] = 1
-            m.actuator_ctrlrange[a] = [0.0, f.factor * HELI_MAX_THRUST_N]
+            self._set_model(m.actuator_ctrllimited, a, 1)
+            self._set_model(m.actuator_ctrlrange, a, [0.0, f.factor * HELI_MAX_THRUST_N])
 
     def _escape(self, i: int) -> None:
         sim = self.sim
