@@ -25,6 +25,7 @@ import os
 import platform
 import statistics
 import time
+from pathlib import Path
 from typing import Any
 
 import mujoco
@@ -35,6 +36,8 @@ from multilift_mj.geometry import ring_cable_length
 from multilift_mj.run import Simulation, StepProbe
 
 N_VALUES = (3, 4, 6, 8, 12, 16)
+#: Team sizes flown on the study's 50 m cables (`hover_12heli`, formation.layout "auto").
+N_VALUES_50M = (8, 12, 16)
 
 
 def _e2e(sc) -> tuple[float, float]:
@@ -102,7 +105,64 @@ def _reference_rtf(sc, seconds: float = 10.0) -> float:
     return seconds / (time.perf_counter() - t0)
 
 
-def run_bench(repeats: int = 3, quick: bool = False) -> dict[str, Any]:
+def sweep_bench(runs: int = 140, workers: int = 2, quick: bool = False, baseline_seeds: int | None = None) -> dict[str, Any]:
+    """Sweep throughput on the cable-angle Monte Carlo grid (70 cells; `runs` is rounded
+    up to whole replicates of every cell, K runs), on `workers` local processes, against
+    the same K runs one after another in this warmed process.
+
+    sweep_overhead_ratio = sweep wall / (Σ single-run wall / W): what the sweep adds to
+    its runs (worker start-up, scheduling, records, results.csv, tables, heat maps);
+    sweep_floor_ratio = sweep wall / (K × physics-only wall of one run / W);
+    per_run_fixed_cost_s = (sweep wall × W − Σ single-run wall) / K. A single run is
+    `run_scenario(sc, seed)`: model build included. baseline_seeds: time only that many
+    replicates of every cell serially and scale (for the 1400-run grid)."""
+    import tempfile
+
+    from multilift_mj.run import run_scenario
+    from multilift_mj.sweep import plan_sweep, run_sweep
+    from multilift_mj.sweep.plan import task_scenario
+
+    name = "hover_mc_cable_angle"
+    over = {"sim.duration_s": 30.0} if quick else {}
+    cells = len(plan_sweep(name, seeds=1, overrides=over).tasks)
+    plan = plan_sweep(name, seeds=max(1, math.ceil(runs / cells)), overrides=over)
+    scs = [task_scenario(t) for t in plan.tasks]
+    run_scenario(scs[0], seed=plan.tasks[0].seed)  # warm-up: numba loads the loop
+    # The serial baseline: the first `baseline_seeds` replicates of every cell (all of
+    # them by default), scaled to the K runs (runs of one cell cost alike).
+    base = [i for i, t in enumerate(plan.tasks) if t.replicate < (baseline_seeds or plan.seeds)]
+    serial = 0.0
+    for i in base:
+        t0 = time.perf_counter()
+        run_scenario(scs[i], seed=plan.tasks[i].seed)
+        serial += time.perf_counter() - t0
+    serial *= len(plan.tasks) / len(base)
+    phys = _physics_only(scs[0])
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        res = run_sweep(name, seeds=plan.seeds, overrides=over, workers=workers, out_dir=Path(tmp) / "sweep", progress=False)
+        wall = time.perf_counter() - t0
+    k = len(plan.tasks)
+    return {
+        "scenario": name,
+        "runs": k,
+        "workers": workers,
+        "sim_time_per_run_s": scs[0].sim.duration_s,
+        "sweep_wall_s": wall,
+        "single_run_wall_mean_s": serial / k,
+        "physics_only_wall_s": phys,
+        "sweep_overhead_ratio": wall / (serial / workers),
+        "sweep_floor_ratio": wall / (k * phys / workers),
+        "runs_per_s": k / wall,
+        "per_run_fixed_cost_s": (wall * workers - serial) / k,
+        "runs_ok": res.n_ok,
+        "baseline_runs": len(base),
+    }
+
+
+def run_bench(repeats: int = 3, quick: bool = False, sweep_runs: int = 140, workers: int = 2) -> dict[str, Any]:
+    """Every figure of the module docstring; `sweep` is `sweep_bench(sweep_runs, workers)`
+    (None with sweep_runs = 0)."""
     duration = 30.0 if quick else None
     base = load_scenario("transport_4heli")
     sc = base if duration is None else base.replace(**{"sim.duration_s": duration})
@@ -136,10 +196,31 @@ def run_bench(repeats: int = 3, quick: bool = False) -> dict[str, Any]:
             "cable_length_m": L0,
             "stability_code": summary["stability_code"],
         }
-    # Binding constraints: the same hover with 44 m separation (the formation is ~45 m
+    # The same sizes on the study's 50 m cables: a 12 t 20 ft container in 10 m/s wind with
+    # turbulence, the layout `auto` picks (two rings / optimised; the ring would stagger).
+    per_n_50m: dict[str, Any] = {}
+    for n in N_VALUES_50M:
+        scn = load_scenario("hover_12heli").replace(**{"helicopters.count": n, "sim.duration_s": hover_s})
+        sim = Simulation(scn)
+        t0 = time.perf_counter()
+        summary = sim.run().summary
+        wall = time.perf_counter() - t0
+        per_n_50m[str(n)] = {
+            "realtime_factor": summary["sim_time_s"] / wall,
+            "cable_length_m": scn.cable.length_m,
+            "layout": sim.layout.kind,
+            "layout_separation_m": sim.layout.separation_m,
+            "stability_code": summary["stability_code"],
+            "min_separation_m": summary["min_separation_m"],
+            "max_tension_N": summary["max_tension_N"],
+            "capacity_exceeded": summary["capacity_exceeded"],
+            "allocation_qp_steps": summary["allocation_qp_steps"],
+            "control_steps": int(round(summary["sim_time_s"] / scn.sim.control_dt_s)),
+        }
+    # Binding constraints: the same hover with 44 m separation on the plain ring (~45 m
     # apart), so separation rows bind all the time: the certified active-set shortcut
     # answers in the compiled loop, ProxSuite (via Python) when the active set changes.
-    bound = hover.replace(**{"sim.duration_s": hover_s, "control.min_separation_m": 44.0})
+    bound = hover.replace(**{"sim.duration_s": hover_s, "control.min_separation_m": 44.0, "formation.layout": "ring"})
     walls, t_bound = [], 0.0
     for _ in range(repeats):
         sim = Simulation(bound)
@@ -154,6 +235,7 @@ def run_bench(repeats: int = 3, quick: bool = False) -> dict[str, Any]:
     realtime = sim_s / wall_e2e
     overhead = (wall_e2e / sim_s) / (wall_phys / sc.sim.duration_s)
     phys_per_ctrl = wall_phys / (sc.sim.duration_s / sc.sim.control_dt_s)
+    sweep = sweep_bench(sweep_runs, workers, quick) if sweep_runs > 0 else None
     return {
         "realtime_factor": realtime,
         "physics_only_realtime_factor": sc.sim.duration_s / wall_phys,
@@ -166,11 +248,14 @@ def run_bench(repeats: int = 3, quick: bool = False) -> dict[str, Any]:
         "reference_realtime_factor": _reference_rtf(sc, 5.0 if quick else 20.0),
         "constrained_realtime_factor": constrained_rtf,
         "per_n": per_n,
+        "per_n_50m": per_n_50m,
+        "sweep": sweep,
         "targets_met": {
             "realtime_factor>=100": realtime >= 100.0,
             "overhead_ratio<=3": overhead <= 3.0,
             "allocation_us_median<=30": alloc_us <= 30.0,
             "per_n_no_worse_than_linear": all(v["cost_vs_linear_from_3"] <= 1.0 for v in per_n.values()),
+            "sweep_overhead_ratio<=1.15": None if sweep is None else sweep["sweep_overhead_ratio"] <= 1.15,
         },
         "sim_time_s": sim_s,
         "repeats": repeats,

@@ -204,6 +204,7 @@ def cmd_run(a: argparse.Namespace) -> int:
             f"mean/max att err {_fmt(s['mean_att_err_deg'], '.3f')}/{_fmt(s['max_att_err_deg'], '.3f')} deg, "
             f"tension {_fmt(s['min_tension_N'], '.0f')}..{_fmt(s['max_tension_N'], '.0f')} N, min separation {_fmt(s['min_separation_m'], '.1f')} m"
             f"{' (closer than control.min_separation_m)' if s.get('separation_violated') else ''}, "
+            f"{'above load capacity on cables ' + str(s['capacity_exceeded_cables']) + ', ' if s.get('capacity_exceeded') else ''}"
             f"{_fmt(s['realtime_factor'], '.0f')}x real time"
         )
         if not a.no_plots:
@@ -395,7 +396,9 @@ def cmd_bench(a: argparse.Namespace) -> int:
     _out_file(a.out, "--out")
     from multilift_mj.bench import run_bench
 
-    res = run_bench(repeats=a.repeats, quick=a.quick)
+    if a.sweep_runs < 0 or not 1 <= a.workers <= 256:
+        raise UsageError(f"--sweep-runs = {a.sweep_runs}, --workers = {a.workers}: need runs >= 0 and 1 <= workers <= 256")
+    res = run_bench(repeats=a.repeats, quick=a.quick, sweep_runs=a.sweep_runs, workers=a.workers)
     text = json.dumps(res, indent=2)
     print(text)
     if a.out and a.out != "-":  # "-": standard output, where it went already
@@ -515,6 +518,8 @@ def _register_tools(sub: argparse._SubParsersAction) -> None:
     p.add_argument("-o", "--out", help="also write the JSON here")
     p.add_argument("--repeats", type=int, default=3, help="repeats per measurement (the median is reported)")
     p.add_argument("--quick", action="store_true", help="short runs (smoke test)")
+    p.add_argument("--sweep-runs", type=int, default=140, help="runs of the sweep section (cable-angle grid, whole replicates; 0 skips it)")
+    p.add_argument("--workers", type=int, default=2, help="local processes of the sweep section")
     p.set_defaults(func=cmd_bench)
 
 
@@ -573,6 +578,10 @@ def build_parser() -> argparse.ArgumentParser:
     s.set_defaults(func=cmd_scenarios, action=None)
 
     _register_tools(sub)
+    from multilift_mj import cli_results  # view, export
+
+    cli_results.register(sub, SCENARIO_HELP, RUN_DIR_HELP)
+    EXAMPLES.update(cli_results.EXAMPLES)
     _register_study(sub)
     _finish_help(p)
     return p

@@ -33,14 +33,12 @@ from multilift_mj import frames, names
 from multilift_mj.config import Scenario
 from multilift_mj.constants import (
     ATTITUDE_FILTER_OMEGA,
-    CONTAINER_SIZE_M,
     FILTER_ZETA,
     GRAVITY,
     HELI_MASS_KG,
     THRUST_TIME_CONSTANT_S,
     YAW_FILTER_OMEGA,
 )
-from multilift_mj.geometry import attachment_points
 
 ROTOR_MASS_KG = 1e-9  # numerically massless; see module docstring
 ANGLES = ("yaw", "pitch", "roll")
@@ -72,10 +70,32 @@ def _visual(geom: mujoco.MjsGeom, rgba: tuple[float, float, float, float], group
     geom.mass = 0.0
 
 
+def model_key(sc: Scenario) -> tuple:
+    """Everything of a scenario that `build_spec` reads besides the initial state: two
+    scenarios with equal keys compile to the same model up to keyframe 'init', so a
+    built model can be reused by setting the keyframe (`Simulation.reset`).
+    tests/test_reset.py checks that the other sections leave the model unchanged."""
+    # The attachments (physics) and the cable angles (the cameras, scene.py) come from the
+    # formation layout, which also reads the required separation.
+    lay = sc.formation_layout()
+    layout = (lay.attachments.tobytes(), lay.angles_rad.tobytes())
+    return (sc.scenario.name, sc.sim.physics_dt_s, sc.helicopters.count, sc.payload, sc.cable, sc.formation, layout, sc.trajectory)
+
+
+def set_initial_state(spec: mujoco.MjSpec, m: mujoco.MjModel, sc: Scenario, init: InitialState) -> None:
+    """Write an initial state into keyframe 'init' of a built spec and its compiled model."""
+    qpos, act, ctrl = initial_vectors(sc, init)
+    key = spec.key("init")
+    key.qpos, key.act, key.ctrl = qpos, act, ctrl
+    k = m.key("init")
+    k.qpos[:], k.act[:], k.ctrl[:] = qpos, act, ctrl
+    k.time[:] = 0.0
+
+
 def build_spec(sc: Scenario, init: InitialState) -> mujoco.MjSpec:
     """The scenario's MjSpec with its initial state as keyframe 'init' (and in qpos0 of bodies)."""
     n = sc.helicopters.count
-    g_body = attachment_points(n)
+    g_body = sc.formation_layout().attachments
     spec = mujoco.MjSpec()
     spec.modelname = f"multilift_{sc.scenario.name}"
     spec.compiler.degree = False
@@ -93,7 +113,7 @@ def build_spec(sc: Scenario, init: InitialState) -> mujoco.MjSpec:
     payload.inertia = sc.payload.inertia()
     payload.ipos = [0.0, 0.0, 0.0]
     payload.add_freejoint(name=names.PAYLOAD_JOINT)
-    box = payload.add_geom(name=names.PAYLOAD_GEOM, type=mujoco.mjtGeom.mjGEOM_BOX, size=CONTAINER_SIZE_M / 2)
+    box = payload.add_geom(name=names.PAYLOAD_GEOM, type=mujoco.mjtGeom.mjGEOM_BOX, size=sc.payload.size_m() / 2)
     _visual(box, (0.80, 0.38, 0.12, 1.0))
     for i in range(1, n + 1):
         payload.add_site(name=names.attach_site(i), pos=frames.frd_to_flu(g_body[i - 1]), size=[0.08, 0, 0], rgba=[0.9, 0.9, 0.1, 1])

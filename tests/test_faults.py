@@ -155,7 +155,7 @@ def test_fault_at_t0_allocates_as_the_reduced_team(design):
     last = None
     for _ in range(5):
         w = np.array([0.0, 0.0, -9500 * GRAVITY, 0.0, 0.0, 0.0]) + rng.normal(0, 300, 6)
-        a, b = sim.allocator.allocate(w, sim.alpha), ref.allocate(w, sim.alpha)
+        a, b = sim.allocator.allocate(w, sim.alpha), ref.allocate(w, np.asarray(sim.alpha)[keep])
         assert a.status == b.status
         assert np.all(a.forces_body[4] == 0.0)
         if b.feasible:

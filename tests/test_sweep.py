@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from multilift_mj import load_sweep
 from multilift_mj.config import ConfigError
 from multilift_mj.constants import CABLE_TENSION_MAX_N
 from multilift_mj.sweep import (
@@ -232,6 +233,21 @@ def test_parallel_sweep_writes_every_output(parallel):
         assert (r.out_dir / f"heatmap_{stem}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+def test_sweep_records_equal_standalone_runs_from_their_seeds(parallel):
+    """Workers reset kept simulations (`run.reuse`): every record equals a fresh build of
+    its task's scenario and seed, bit for bit (JSON round trip of the summary)."""
+    from multilift_mj.run import run_scenario
+    from multilift_mj.sweep.plan import task_scenario
+
+    plan = plan_sweep(SCENARIO, grid=GRID, seeds=SEEDS, overrides=OVERRIDES)
+    for task in plan.tasks:
+        rec = json.loads((parallel.out_dir / "runs" / f"{task.run_id}.json").read_text())
+        fresh = run_scenario(task_scenario(task), seed=task.seed).summary
+        fresh = json.loads(json.dumps({k: v for k, v in fresh.items() if k not in ("config", "wall_time_s", "realtime_factor")}))
+        got = {k: v for k, v in rec["summary"].items() if k not in ("wall_time_s", "realtime_factor")}
+        assert got == fresh, task.run_id
+
+
 def _columns(rows, cols):
     return [[row[c] for c in cols] for row in rows]
 
@@ -340,12 +356,14 @@ def test_killed_sweep_resumes_without_loss_or_duplicates(tmp_path, signum):
     assert json.loads((out / "sweep.json").read_text())["status"] == "interrupted"
     _, rows = _read_csv(out / "results.csv")
     assert len(rows) == len(finished) and all(r["status"] == "ok" for r in rows)
+    assert len(load_sweep(out / "results.parquet")) == len(rows)  # written beside the CSV, also when interrupted
 
     resumed = run_sweep(SCENARIO, out_dir=out, workers=2, resume=True, progress=False, **kw)
     assert (resumed.n_runs, resumed.n_ok, resumed.n_skipped) == (12, 12, len(finished))
     after = _snapshot(out / "runs")
     assert {k: after[k] for k in finished} == finished  # finished runs not re-run nor rewritten
     _, rows = _read_csv(resumed.results_csv)
+    assert load_sweep(out)["seed"].tolist() == [int(r["seed"]) for r in rows]
     plan = plan_sweep(SCENARIO, **kw)
     assert [int(r["seed"]) for r in rows] == [t.seed for t in plan.tasks]  # one row per run, in order
     assert len({(r["cable.angle_deg"], r["wind.speed_mps"], r["seed"]) for r in rows}) == 12

@@ -73,7 +73,16 @@ class ReducedAllocator:
     def reset(self) -> None:
         self.inner.reset()
 
+    @property
+    def python_solves(self) -> int:
+        """The wrapped cone allocator's count of Python SQP solves (li2014)."""
+        return self.inner.python_solves
+
     def allocate(self, wrench_body: np.ndarray, cable_angle_rad):
+        """cable_angle_rad: one angle, or (N,) per cable (those of the cables left are used)."""
+        a = np.asarray(cable_angle_rad, dtype=float)
+        if a.ndim == 1 and a.shape[0] == self.n_cables:
+            cable_angle_rad = a[self.active_idx]
         w = wrench_body if self.floor is None else self.floor.project(wrench_body)
         res = self.inner.allocate(w, cable_angle_rad)
         sub = res.forces_body

@@ -331,9 +331,9 @@ def loop_parts(sim: "Simulation", rec: "Recorder") -> LoopParts:
     alloc_idx = getattr(sim.allocator, "active_idx", None)
     alloc_idx = np.arange(sim.n, dtype=np.int64) if alloc_idx is None else alloc_idx
     return LoopParts(mj, step, sim.hook.kernel_state(d), sim.wind.kernel_state(), int(sim.trajectory.kind), sim.trajectory.params,
-                     sim.payload_ctrl.kernel_state(), (not sim.li2014) and soft.cable_angle_rad == sim.alpha, soft.kernel_state(),
+                     sim.payload_ctrl.kernel_state(), (not sim.li2014) and np.array_equal(soft.cable_angle_rad, np.asarray(sim.alpha)[alloc_idx]), soft.kernel_state(),
                      rcg, sim.inversion.kernel_state(with_lead=not sim.li2014), sim.cmd_noise.kernel_state(), rec.kernel_state(),
-                     sim.li2014, cone, np.full(alloc_idx.shape[0], float(sim.alpha)), sim.li_formation.kernel_state(),
+                     sim.li2014, cone, np.array(sim.alpha, dtype=float)[alloc_idx], sim.li_formation.kernel_state(),
                      sim.incremental.kernel_state(), alloc_idx, sim.escape, sim.attitude_trim)  # fmt: skip
 
 

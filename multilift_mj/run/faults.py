@@ -107,7 +107,7 @@ def _score(res, bounds_N: np.ndarray) -> float:
     return float(np.max(res.tensions * PEAK_TO_HOVER_TENSION / bounds_N)) if res.feasible else math.inf
 
 
-def balancing_trim(attachments: np.ndarray, weight_N: float, alpha_rad: float, bounds_N: np.ndarray, pull_min_N: float,
+def balancing_trim(attachments: np.ndarray, weight_N: float, alpha_rad: float | np.ndarray, bounds_N: np.ndarray, pull_min_N: float,
                    aero_body: np.ndarray, peak: float = 1.0) -> np.ndarray | None:  # fmt: skip
     """The smallest payload tilt (roll, pitch, 0) rad at which the remaining cables can
     hold the payload within the rule, or None when no tilt can.
@@ -140,7 +140,8 @@ def balancing_trim(attachments: np.ndarray, weight_N: float, alpha_rad: float, b
     A_ub = np.zeros((4, m + 3))
     for r, (j, sign) in enumerate(((m, 1.0), (m, -1.0), (m + 1, 1.0), (m + 1, -1.0))):
         A_ub[r, j], A_ub[r, -1] = sign, -1.0
-    bounds = [(pull_min_N, b * math.cos(alpha_rad) / peak) for b in bounds_N] + [(-0.5, 0.5), (-0.5, 0.5), (0.0, None)]
+    cos_a = np.broadcast_to(np.cos(alpha_rad), (m,))  # one angle, or one per cable
+    bounds = [(pull_min_N, b * ca / peak) for b, ca in zip(bounds_N, cos_a)] + [(-0.5, 0.5), (-0.5, 0.5), (0.0, None)]
     if any(b[0] > b[1] for b in bounds[:m]):
         return None
     sol = linprog(cost, A_ub=A_ub, b_ub=np.zeros(4), A_eq=A_eq, b_eq=b_eq, bounds=bounds, method="highs")
@@ -154,7 +155,7 @@ def balancing_trim(attachments: np.ndarray, weight_N: float, alpha_rad: float, b
 
 
 def post_fault_cable_angle(make, attachments: np.ndarray, alpha_deg: float, weight_N: float, bounds_N: np.ndarray,
-                           tension_min_N: float, aero_body: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:  # fmt: skip
+                           tension_min_N: float, aero_body: np.ndarray, offsets_rad: np.ndarray | float = 0.0) -> tuple[float, np.ndarray, np.ndarray]:  # fmt: skip
     """The rule for the commanded cable angle after a fault, deg, and the payload's
     attitude trim at it (`balancing_trim`), (angle, first trim, trim):
 
@@ -171,10 +172,11 @@ def post_fault_cable_angle(make, attachments: np.ndarray, alpha_deg: float, weig
 
     `make()` builds a fresh allocator of the remaining cables (attachments (M, 3)), lower
     bound tension_min_N; bounds_N (M,) their upper bounds, N; aero_body (6,) the
-    container's aero load now (FRD, level)."""
+    container's aero load now (FRD, level); offsets_rad (M,) each cable's angle less the
+    scenario's (a formation layout's per-cable angles), kept as the angle moves."""
     angle, best = alpha_deg, None
     for angle in np.arange(alpha_deg, MIN_FAULT_CABLE_ANGLE_DEG - 1e-9, -1.0):
-        a = math.radians(angle)
+        a = math.radians(angle) + np.asarray(offsets_rad, dtype=float)
         trim = balancing_trim(attachments, weight_N, a, bounds_N, max(TRIM_PULL_N, tension_min_N), aero_body, PEAK_TO_HOVER_TENSION)
         if trim is None:
             continue
@@ -186,7 +188,7 @@ def post_fault_cable_angle(make, attachments: np.ndarray, alpha_deg: float, weig
     if best is None:  # no tilt helps: level, at the scenario's angle (the allocator falls back)
         return alpha_deg, np.zeros(3), np.zeros(3)
     angle, trim, _ = best
-    first = balancing_trim(attachments, weight_N, math.radians(alpha_deg), bounds_N, tension_min_N * (1.0 + FIRST_TRIM_MARGIN), aero_body)
+    first = balancing_trim(attachments, weight_N, math.radians(alpha_deg) + np.asarray(offsets_rad, dtype=float), bounds_N, tension_min_N * (1.0 + FIRST_TRIM_MARGIN), aero_body)
     return angle, (trim if first is None else first), trim
 
 
@@ -304,8 +306,12 @@ class FaultRunner:
 
         weight = sim.mass * GRAVITY
         aero = self._aero = self._aero_now()
-        self.cable_angle_deg, first, trim = post_fault_cable_angle(make, g, float(sim.sc.cable.angle_deg), weight, bounds, settings.tension_min_N, aero)
-        sim.alpha = math.radians(self.cable_angle_deg)
+        alpha_sc = math.radians(float(sim.sc.cable.angle_deg))
+        alpha0 = np.asarray(self._sim_saved[1], dtype=float) * np.ones(sim.n)  # the layout's angles (N,)
+        self.cable_angle_deg, first, trim = post_fault_cable_angle(make, g, float(sim.sc.cable.angle_deg), weight, bounds, settings.tension_min_N, aero,
+                                                                   alpha0[keep] - alpha_sc)  # fmt: skip
+        # Every cable's angle moves by the rule's change (a layout keeps its staggering).
+        sim.alpha = alpha0 + (math.radians(self.cable_angle_deg) - alpha_sc)
         floor = PullFloor(g, settings.tension_min_N) if keep.size == 3 else None
         sim.allocator = ReducedAllocator(make(), keep, sim.n, floor)
         self.trim_rad = trim
@@ -345,7 +351,7 @@ class FaultRunner:
         sim = self.sim
         if sim.rcg_diff is None or sim.rcg_diff.prev is None:
             return
-        res = _hover(make(), wrench, sim.alpha)
+        res = _hover(make(), wrench, (np.asarray(sim.alpha, dtype=float) * np.ones(sim.n))[keep])
         forces = np.zeros((sim.n, 3))
         forces[keep] = res.forces_body
         r_cg = cable_geometry(forces, sim.g, sim.sc.cable.length_m, sim.k)[0]

@@ -26,7 +26,6 @@ Python loop.
 from __future__ import annotations
 
 import dataclasses
-import math
 import signal
 import threading
 import time
@@ -49,8 +48,7 @@ from multilift_mj.control.li2014_design import design_gains
 from multilift_mj.control.li2014_formation import MeasuredFormation
 from multilift_mj.control.payload import PayloadCommand, PayloadController, PayloadState
 from multilift_mj.control.trajectory import DesiredState, make_trajectory
-from multilift_mj.geometry import attachment_points
-from multilift_mj.model import ModelIndex, build_spec
+from multilift_mj.model import ModelIndex, build_spec, model_key, set_initial_state
 from multilift_mj.physics.hooks import ForceHook
 from multilift_mj.run import step as st
 from multilift_mj.run.assembly import allocator_settings, command_noise_std, equilibrium, make_aero, make_wind
@@ -93,19 +91,39 @@ class Simulation:
             raise ValueError(f"loop = {loop!r}: must be one of {', '.join(LOOPS)}")
         if probe is not None and loop == "compiled":
             raise ValueError("a StepProbe needs the Python loop (loop='python' or 'auto')")
-        self.sc = sc
         self.loop = loop
         self.probe = probe
+        self._model_key: tuple | None = None
+        self._setup(sc, seed)
+
+    def reset(self, seed: int | None = None, scenario: Scenario | None = None) -> "Simulation":
+        """Return to the state of a fresh `Simulation(scenario, seed)` (default: this
+        scenario; seed None = the scenario's `sim.seed`), bit for bit.
+
+        Every component is rebuilt (they are cheap); the MuJoCo model and data are kept
+        when the new scenario compiles to the same model up to its initial state
+        (`model.model_key`: same N, payload, cables, trajectory, physics step), else
+        rebuilt too. Sweep workers and RL environments reset instead of rebuilding."""
+        self._setup(self.sc if scenario is None else scenario, seed)
+        return self
+
+    def _setup(self, sc: Scenario, seed: int | None) -> None:
+        if getattr(self, "faults", None) is not None:
+            self.faults.undo()  # what an earlier run's faults changed in a model a reset keeps
+        self.sc = sc
         self.seed = sc.sim.seed if seed is None else int(seed)
         ss = np.random.SeedSequence(self.seed)
         wind_ss, noise_ss = ss.spawn(2)
         self.n = sc.helicopters.count
-        self.g = attachment_points(self.n)
+        #: The formation layout (`multilift_mj.layout`): attachments (N, 3) FRD and the
+        #: per-cable commanded angles (N,) rad (all cable.angle_deg for the plain ring).
+        self.layout = sc.formation_layout()
+        self.g = self.layout.attachments.copy()
         self.k = sc.cable.stiffness_n_per_m()
         self.c = sc.cable.damping(sc.payload.mass_kg)
         self.mass = sc.payload.mass_kg
         self.J = sc.payload.inertia()
-        self.alpha = math.radians(sc.cable.angle_deg)
+        self.alpha = self.layout.angles_rad.copy()
         self.dt_c = sc.sim.control_dt_s
         self.n_sub = sc.n_substeps
         self.trajectory = make_trajectory(sc.trajectory)
@@ -133,18 +151,15 @@ class Simulation:
             self.heli_ctrl = self.inversion
         self.init = equilibrium(self.trajectory.sample(0.0), self.wind.mean_ned, self.aero, self.mass, self.payload_ctrl,
                                 self.allocator, self.g, sc.cable.length_m, self.k, self.alpha)  # fmt: skip
-        self.spec = build_spec(sc, self.init)
-        self.model = self.spec.compile()
-        self.data = mujoco.MjData(self.model)
-        self.idx = ModelIndex.resolve(self.model)
+        key = model_key(sc)
+        if key == self._model_key:  # the same model up to its initial state: keep it
+            self.spec = self.spec.copy()  # an earlier RunResult keeps the spec it ran
+            set_initial_state(self.spec, self.model, sc, self.init)
+        else:
+            self._build_model(sc, key)
         mujoco.mj_resetDataKeyframe(self.model, self.data, 0)
         self.hook = ForceHook(self.model, self.idx, sc.cable.length_m, self.k, self.c, self.aero, heli_drag=True)
         self.heading = np.full(self.n, self.init.heli_euler[0, 2])
-        self.heli_q = np.ascontiguousarray(self.idx.heli_qpos[:, None] + np.arange(3), dtype=np.int64)
-        self.heli_v = np.ascontiguousarray(self.idx.heli_qvel[:, None] + np.arange(3), dtype=np.int64)
-        self.rotor_q = np.ascontiguousarray(self.idx.rotor_qpos, dtype=np.int64)
-        self.thrust_actadr = np.ascontiguousarray(self.idx.thrust_actadr, dtype=np.int64)
-        self._qpos, self._qvel = self.data.qpos, self.data.qvel  # views, valid for the data's life
         tau = sc.control.formation_rate_tau_s
         self.rcg_diff = FilteredDerivative((self.n, 3), self.dt_c, tau) if tau > 0 and not self.li2014 else None
         #: The wind the helicopters' drag sees this control step (N, 3) NED.
@@ -157,11 +172,23 @@ class Simulation:
         self.noise_on = sc.noise.enabled
         self.noise_std = command_noise_std(sc)
         self.stop_requested = False
-        self.fallback_steps = 0
+        self.fallback_steps = self.qp_steps = self._sqp_seen = 0
         #: Helicopters that left the formation (faults), and the scenario's fault events.
         self.escape = EscapeState.none(self.n)
         self.attitude_trim = TrimState.none()  # added to the desired attitude (`control.faulted.TrimmedTrajectory`)
         self.faults = FaultRunner(self) if sc.faults else None
+
+    def _build_model(self, sc: Scenario, key: tuple) -> None:
+        self.spec = build_spec(sc, self.init)
+        self.model = self.spec.compile()
+        self.data = mujoco.MjData(self.model)
+        self.idx = ModelIndex.resolve(self.model)
+        self.heli_q = np.ascontiguousarray(self.idx.heli_qpos[:, None] + np.arange(3), dtype=np.int64)
+        self.heli_v = np.ascontiguousarray(self.idx.heli_qvel[:, None] + np.arange(3), dtype=np.int64)
+        self.rotor_q = np.ascontiguousarray(self.idx.rotor_qpos, dtype=np.int64)
+        self.thrust_actadr = np.ascontiguousarray(self.idx.thrust_actadr, dtype=np.int64)
+        self._qpos, self._qvel = self.data.qpos, self.data.qvel  # views, valid for the data's life
+        self._model_key = key
 
     # --- observation ---------------------------------------------------------
     def observe_state(self) -> tuple:
@@ -324,10 +351,11 @@ class Simulation:
         finally:
             if previous is not None:
                 signal.signal(signal.SIGINT, previous)
-        return rec.finish(status, time.perf_counter() - wall0, self.fallback_steps)
+        return rec.finish(status, time.perf_counter() - wall0, self.fallback_steps, self.qp_steps)
 
     def _loop(self, rec: Recorder, n_steps: int, progress) -> ExitStatus:
-        self.fallback_steps = 0
+        self.fallback_steps = self.qp_steps = 0
+        self._sqp_seen = self._python_solves()
         for step in range(n_steps + 1):
             status = self.python_step(rec, step, n_steps, progress)
             if status is not None:
@@ -365,10 +393,25 @@ class Simulation:
         if timed:
             self.probe.control(self, time.perf_counter() - t0)
         self.fallback_steps += not out["alloc"].feasible
+        self.qp_steps += self._needed_solver(out["alloc"])
         rec.record(step, obs, out, wind)
         self.physics_substeps(rec.track_physics)
         if progress is not None:
             progress(self.data.time)
+
+
+    def _python_solves(self) -> int:
+        return self.allocator.python_solves if self.li2014 else 0
+
+    def _needed_solver(self, res) -> bool:
+        """Whether this step's allocation needed the full solver, not a certified shortcut:
+        ProxSuite (anchored: it reports iterations, the shortcuts none) or the cone
+        allocator's Python SQP (li2014: its compiled Newton steps did not converge).
+        The same steps in both loops: the compiled loop hands exactly these to Python."""
+        if not self.li2014:
+            return res.iterations > 0
+        seen, self._sqp_seen = self._sqp_seen, self._python_solves()
+        return self._sqp_seen > seen
 
 
 def run_scenario(sc: Scenario, seed: int | None = None, progress: Callable[[float], None] | None = None, keep_on_interrupt: bool = False) -> RunResult:
