@@ -79,6 +79,7 @@ VARIABLES: dict[str, tuple[tuple[str, ...], str, str, str]] = {
     "heli_vel": (("helicopter", "axis"), "m/s", "NED", "helicopter velocities"),
     "alloc_feasible": ((), "1", "", "the cable-force allocation was feasible (no fallback)"),
     "aero_force_body": (("body_axis",), "N", "payload FRD body frame", "container aerodynamic force"),
+    "cable_active": (("cable",), "1", "", "the cable transmits force (False once a fault broke or released it)"),
 }
 #: Default file names of `export` (in the run folder; `storage.RUN_FILES` lists them).
 EXPORT_NAMES = {"netcdf": "timeseries.nc", "csv": "timeseries.csv", "parquet": "timeseries.parquet"}
