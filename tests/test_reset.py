@@ -125,3 +125,19 @@ def test_sweep_bench_section_is_consistent():
     assert r["per_run_fixed_cost_s"] == pytest.approx((r["sweep_wall_s"] * 2 - serial) / 70, rel=1e-9)
     assert r["runs_per_s"] == pytest.approx(70 / r["sweep_wall_s"], rel=1e-12)
     assert all(r[k] > 0 for k in ("sweep_wall_s", "single_run_wall_mean_s", "physics_only_wall_s"))
+
+
+@pytest.mark.parametrize("loop", ["compiled", "python"])
+def test_reset_after_a_faulted_run_equals_fresh_builds(loop):
+    """A fault changes the model a reset keeps (a broken tendon's stiffness, a degraded
+    actuator's range): a reset puts it back, both to a scenario without faults and to the
+    faulted one again."""
+    sc = _short(**{"sim.duration_s": 3.0})
+    faulted = sc.replace(**{"faults.1.t_s": 1.0, "faults.1.kind": "cable_break", "faults.1.cable": 2,
+                            "faults.2.t_s": 0.5, "faults.2.kind": "thrust_degradation", "faults.2.helicopter": 1, "faults.2.factor": 0.9})  # fmt: skip
+    assert model_key(faulted) == model_key(sc)
+    sim = Simulation(faulted, seed=4, loop=loop)
+    first = sim.run()
+    assert (first.timeseries["tension"][-1, 1] == 0.0) and first.timeseries["tension"][-1, 0] > 0.0
+    _same(sim.reset(seed=4, scenario=sc).run(), Simulation(sc, seed=4, loop=loop).run())
+    _same(sim.reset(seed=4, scenario=faulted).run(), first)
