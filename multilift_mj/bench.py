@@ -89,8 +89,8 @@ def _step_timings(sc, seconds: float = 20.0) -> tuple[float, float, float]:
 def _reference_rtf(sc, seconds: float = 10.0) -> float:
     """The hand-written reference simulator (validation/reference.py, RK4 at the physics step) on
     the same case from the same equilibrium, commands held: a peer of the MuJoCo path."""
-    from multilift_mj.validation import reference as ref
     from multilift_mj.validation import mujoco_state
+    from multilift_mj.validation import reference as ref
 
     sim = Simulation(sc)
     mujoco.mj_forward(sim.model, sim.data)

@@ -4,16 +4,15 @@ from __future__ import annotations
 
 import math
 
+import mujoco
 import numpy as np
 import pytest
-
-import mujoco
 
 from multilift_mj import names, render, scene
 from multilift_mj import storage as io
 from multilift_mj.config import load_scenario
-from multilift_mj.geometry import ring_cable_length
 from multilift_mj.constants import HELI_MASS_KG
+from multilift_mj.geometry import ring_cable_length
 from multilift_mj.model import ROTOR_MASS_KG
 from multilift_mj.run import Simulation, run_scenario
 

@@ -15,9 +15,8 @@ Passing rates of zero reproduces the rigid-formation case.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import math
+from dataclasses import dataclass
 
 import numpy as np
 

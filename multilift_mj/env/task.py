@@ -4,11 +4,10 @@ from __future__ import annotations
 
 import collections
 import math
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Mapping
-
-import warnings
 
 import dm_env
 import mujoco
@@ -30,9 +29,6 @@ from multilift_mj.control.allocation import CableForceAllocator
 from multilift_mj.control.helicopter import HelicopterController
 from multilift_mj.control.payload import PayloadController
 from multilift_mj.control.trajectory import DesiredState
-from multilift_mj.run import ExitStatus, Observation, Simulation
-from multilift_mj.run.step import pack_commands
-
 from multilift_mj.env.layers import (
     CABLE_FORCES,
     HELICOPTER_COMMANDS,
@@ -44,6 +40,9 @@ from multilift_mj.env.layers import (
     action_bounds,
     observation_shapes,
 )
+from multilift_mj.run import ExitStatus, Observation, Simulation
+from multilift_mj.run.step import pack_commands
+
 
 @dataclass(frozen=True)
 class RewardConfig:

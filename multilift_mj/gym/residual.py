@@ -41,7 +41,7 @@ import numpy as np
 
 from multilift_mj.config import Scenario
 from multilift_mj.constants import GRAVITY, HELI_MASS_KG
-from multilift_mj.env import CABLE_FORCES, HELICOPTER_COMMANDS, LAYERS, WRENCH, RewardConfig, load, project_policy
+from multilift_mj.env import CABLE_FORCES, LAYERS, WRENCH, RewardConfig, load, project_policy
 from multilift_mj.env.layers import COMMAND_TILT_CAP_DEG, COMMAND_TILT_FACTOR
 from multilift_mj.run import ExitStatus
 

@@ -18,7 +18,6 @@ import numpy as np
 
 from multilift_mj.jit import AVAILABLE, njit  # noqa: F401  (AVAILABLE re-exported)
 
-
 #: mjtState bit of the simulation time (mjtype.h: mjSTATE_TIME = 1 << 0).
 MJSTATE_TIME = 1
 
