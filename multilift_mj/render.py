@@ -435,6 +435,25 @@ def _finite_rows(ts: dict[str, np.ndarray]) -> np.ndarray:
     return np.flatnonzero(ok)
 
 
+def load_replay(run_dir: Path, verb: str) -> tuple[mujoco.MjModel, dict[str, np.ndarray], np.ndarray]:
+    """A run folder's compiled model.xml, its time series and the rows with finite time
+    and qpos, checked against each other (messages name the folder; `verb` = "render",
+    "replay"). Raises FileNotFoundError / ValueError."""
+    from multilift_mj import storage
+
+    for f in ("model.xml", "timeseries.npz"):
+        if not (run_dir / f).is_file():
+            raise FileNotFoundError(f"{run_dir}: no {f} (not a run folder written by `multilift run`)")
+    model = mujoco.MjModel.from_xml_path(str(run_dir / "model.xml"))
+    ts = storage.load_timeseries(run_dir)
+    if ts["qpos"].ndim != 2 or ts["qpos"].shape[1] != model.nq:
+        raise ValueError(f"{run_dir}: timeseries qpos has shape {ts['qpos'].shape}, model.xml has nq = {model.nq}")
+    rows = _finite_rows(ts)
+    if len(rows) == 0:
+        raise ValueError(f"{run_dir}: no finite qpos samples to {verb}")
+    return model, ts, rows
+
+
 def render_run(
     run_dir: str | Path,
     output: str | Path | None = None,
@@ -457,16 +476,7 @@ def render_run(
     width, height = check_size(size)
     if not fps or fps <= 0:
         raise ValueError(f"fps must be positive, got {fps}")
-    for f in ("model.xml", "timeseries.npz"):
-        if not (run_dir / f).is_file():
-            raise FileNotFoundError(f"{run_dir}: no {f} (not a run folder written by `multilift run`)")
-    model = mujoco.MjModel.from_xml_path(str(run_dir / "model.xml"))
-    ts = io.load_timeseries(run_dir)
-    if ts["qpos"].ndim != 2 or ts["qpos"].shape[1] != model.nq:
-        raise ValueError(f"{run_dir}: timeseries qpos has shape {ts['qpos'].shape}, model.xml has nq = {model.nq}")
-    rows = _finite_rows(ts)
-    if len(rows) == 0:
-        raise ValueError(f"{run_dir}: no finite qpos samples to render")
+    model, ts, rows = load_replay(run_dir, "render")
     t = ts["t"][rows]
     duration = float(t[-1] - t[0])
     speed = default_speed(duration) if speed is None else float(speed)

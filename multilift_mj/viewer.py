@@ -240,21 +240,12 @@ def replay(run_dir: str | os.PathLike, *, speed: float = 1.0, camera: str | int 
 
     from multilift_mj import storage
     from multilift_mj.constants import CABLE_TENSION_MAX_N
-    from multilift_mj.render import _finite_rows, resample_qpos
+    from multilift_mj.render import load_replay, resample_qpos
 
     run_dir = Path(run_dir)
     if not (speed > 0 and math.isfinite(speed)):
         raise ValueError(f"--speed = {speed}: must be a positive number")
-    for f in ("model.xml", "timeseries.npz"):
-        if not (run_dir / f).is_file():
-            raise FileNotFoundError(f"{run_dir}: no {f} (not a run folder written by `multilift run`)")
-    model = mujoco.MjModel.from_xml_path(str(run_dir / "model.xml"))
-    ts = storage.load_timeseries(run_dir)
-    if ts["qpos"].ndim != 2 or ts["qpos"].shape[1] != model.nq:
-        raise ValueError(f"{run_dir}: timeseries qpos has shape {ts['qpos'].shape}, model.xml has nq = {model.nq}")
-    rows = _finite_rows(ts)
-    if len(rows) == 0:
-        raise ValueError(f"{run_dir}: no finite qpos samples to replay")
+    model, ts, rows = load_replay(run_dir, "replay")
     t, qpos = ts["t"][rows], ts["qpos"][rows]
     tension = ts["tension"][rows] if "tension" in ts else None
     pos = ts["payload_pos"][rows] if "payload_pos" in ts else None
