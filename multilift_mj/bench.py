@@ -160,9 +160,11 @@ def sweep_bench(runs: int = 140, workers: int = 2, quick: bool = False, baseline
     }
 
 
-def run_bench(repeats: int = 3, quick: bool = False, sweep_runs: int = 140, workers: int = 2) -> dict[str, Any]:
+def run_bench(repeats: int = 3, quick: bool = False, sweep_runs: int = 1400, workers: int = 2) -> dict[str, Any]:
     """Every figure of the module docstring; `sweep` is `sweep_bench(sweep_runs, workers)`
-    (None with sweep_runs = 0)."""
+    with its serial baseline over one replicate of every cell (None with sweep_runs = 0).
+    The default is the whole 1400-run cable-angle grid, where the ≤ 1.15 target is set
+    (about 4 min here); --quick runs 70 runs of 30 s."""
     duration = 30.0 if quick else None
     base = load_scenario("transport_4heli")
     sc = base if duration is None else base.replace(**{"sim.duration_s": duration})
@@ -235,7 +237,7 @@ def run_bench(repeats: int = 3, quick: bool = False, sweep_runs: int = 140, work
     realtime = sim_s / wall_e2e
     overhead = (wall_e2e / sim_s) / (wall_phys / sc.sim.duration_s)
     phys_per_ctrl = wall_phys / (sc.sim.duration_s / sc.sim.control_dt_s)
-    sweep = sweep_bench(sweep_runs, workers, quick) if sweep_runs > 0 else None
+    sweep = sweep_bench(70 if quick else sweep_runs, workers, quick, baseline_seeds=1) if sweep_runs > 0 else None
     return {
         "realtime_factor": realtime,
         "physics_only_realtime_factor": sc.sim.duration_s / wall_phys,

@@ -518,7 +518,7 @@ def _register_tools(sub: argparse._SubParsersAction) -> None:
     p.add_argument("-o", "--out", help="also write the JSON here")
     p.add_argument("--repeats", type=int, default=3, help="repeats per measurement (the median is reported)")
     p.add_argument("--quick", action="store_true", help="short runs (smoke test)")
-    p.add_argument("--sweep-runs", type=int, default=140, help="runs of the sweep section (cable-angle grid, whole replicates; 0 skips it)")
+    p.add_argument("--sweep-runs", type=int, default=1400, help="runs of the sweep section (cable-angle grid, whole replicates of its 70 cells; 0 skips it; --quick: 70)")
     p.add_argument("--workers", type=int, default=2, help="local processes of the sweep section")
     p.set_defaults(func=cmd_bench)
 
