@@ -211,12 +211,12 @@ def test_commands_are_limited() -> None:
 
 def test_design_rule_gains() -> None:
     g = design_gains()
-    assert g.heli_crossover == pytest.approx(1.0)  # 4 rad/s filters / 4
-    assert g.heli_omega == pytest.approx(1.0 / math.sqrt(2 + math.sqrt(5)))
+    assert g.heli_crossover == pytest.approx(4.0 / 3.0)  # 4 rad/s filters / 3
+    assert g.heli_omega == pytest.approx(4.0 / 3.0 / math.sqrt(2 + math.sqrt(5)))
     assert g.incremental.k_d == pytest.approx(HELI_MASS_KG)
     assert g.incremental == incremental_gains(g.heli_omega, 1.0)
-    assert g.payload_crossover == pytest.approx(0.25)
-    assert g.pos_omega == pytest.approx(g.heli_omega / 4.0) and g.att_omega == g.pos_omega
+    assert g.payload_crossover == pytest.approx(4.0 / 3.0 / 1.25)
+    assert g.pos_omega == pytest.approx(g.heli_omega / 1.25) and g.att_omega == g.pos_omega
     assert g.pos_integral_tau_s == pytest.approx(4.0 / g.pos_omega)
     assert set(g.control_overrides()) <= {f.name for f in dataclasses.fields(ControlConfig)}
 
@@ -238,17 +238,25 @@ def test_margin_tool_on_a_known_loop() -> None:
     assert m["stable"]
 
 
-def test_linear_analysis_margins_are_positive() -> None:
+def test_linear_analysis_margins_of_the_rule() -> None:
+    """What the rule keeps (control/li2014_design.py): the bottom loop ≥ 12 dB / ≥ 40° through
+    the filters, the vertical chain ≥ 12 dB / ≥ 45°, the yaw chain stable with its thin
+    ≈ 2.3 dB (2000 kg) – 2.6 dB (6500 kg) of gain margin; and the horizontal reduction's
+    known pessimism (unstable in the one-axis model, stable in the 3-D simulation:
+    tests/test_li2014_loop.py)."""
     for case in ({}, {"payload_mass_kg": 6500.0, "cable_stiffness_N_per_m": 38604.0, "cable_damping_Ns_per_m": 19009.0}):
         r = analyze(**case)
         for axis, b in r["bottom"].items():
             assert b["stable"], (axis, b)
-            assert b["gain_margin_db"] > 6.0 and b["phase_margin_deg"] > 45.0, (axis, b)
-            assert b["crossover_radps"] == pytest.approx(1.0, rel=0.1)
-        for axis, c in r["chain"].items():
-            assert c["stable"], (axis, c)
-            assert c["gain_margin_db"] > 6.0 and c["phase_margin_deg"] > 30.0, (axis, c)
-            assert c["lower_gain_margin_db"] is None or c["lower_gain_margin_db"] > 6.0, (axis, c)
+            assert b["gain_margin_db"] > 12.0 and b["phase_margin_deg"] > 40.0, (axis, b)
+            assert b["crossover_radps"] == pytest.approx(4.0 / 3.0, rel=0.1)
+        v, yaw = r["chain"]["vertical"], r["chain"]["yaw"]
+        assert v["stable"] and v["gain_margin_db"] > 12.0 and v["phase_margin_deg"] > 45.0 and v["lower_gain_margin_db"] > 6.0, v
+        assert yaw["stable"] and 2.0 < yaw["gain_margin_db"] < 3.0 and yaw["phase_margin_deg"] > 30.0, yaw
+        assert not r["chain"]["horizontal"]["stable"]
+    # a payload loop faster than the helicopters' (separation 0.75) loses the yaw chain
+    fast_top = analyze(design_gains(bottom_separation=4.0, top_separation=0.75))["chain"]["yaw"]
+    assert not fast_top["stable"] and fast_top["gain_margin_db"] < 0.0
 
 
 def test_analysis_detects_a_loop_too_fast_for_the_filters() -> None:
@@ -668,14 +676,17 @@ def test_formation_is_exact_for_a_rigid_formation() -> None:
 
 def test_force_budget_of_the_hover_case() -> None:
     """README (li2014 status): with the rule's payload crossover, the PID holds the 2000 kg
-    payload with m ω_p² ≈ 29.5 N/m, so 1 cm of coherent vertical tracking error by the four
-    helicopters (4 × 96.5 N × cos 37° ≈ 308 N) is worth ≈ 10.4 m of payload offset."""
+    payload with m ω_p² ≈ 537 N/m, so 1 cm of coherent vertical tracking error by the four
+    helicopters (4 × 96.5 N × cos 37° ≈ 308 N) is worth ≈ 0.57 m of payload offset (the
+    factor-4 rule before it: 29.5 N/m, 10.4 m)."""
     from multilift_mj.control.li2014_design import analyze
 
     b = analyze()["force_budget"]
     w = design_gains().pos_omega
     assert b["payload_loop_stiffness_N_per_m"] == pytest.approx(2000.0 * w * w, rel=1e-12)
-    assert b["payload_loop_stiffness_N_per_m"] == pytest.approx(29.5, abs=0.1)
+    assert b["payload_loop_stiffness_N_per_m"] == pytest.approx(537.2, abs=0.1)
     assert b["tension_error_per_cm_of_tracking_N"] == pytest.approx(96.51, rel=1e-9)
     assert b["vertical_force_per_cm_of_tracking_N"] == pytest.approx(4 * 96.51 * math.cos(math.radians(37.0)), rel=1e-12)
-    assert b["payload_offset_per_cm_of_tracking_m"] == pytest.approx(10.45, abs=0.01)
+    assert b["payload_offset_per_cm_of_tracking_m"] == pytest.approx(0.574, abs=0.001)
+    old = analyze(design_gains(bottom_separation=4.0, top_separation=4.0))["force_budget"]
+    assert old["payload_offset_per_cm_of_tracking_m"] == pytest.approx(10.45, abs=0.01)

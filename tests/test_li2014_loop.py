@@ -63,3 +63,72 @@ def test_rl_environment_refuses_li2014_clearly():
 
     with pytest.raises(ValueError, match="anchored"):
         env.load("hover_mc_cable_angle", overrides={"control.design": "li2014"})
+
+
+# --------------------------------------------------------------------------------------
+# The gain rule in the closed loop (control/li2014_design.py: the rocking modes)
+# --------------------------------------------------------------------------------------
+
+
+def _rocking_growth(monkeypatch, axis: str, **rule) -> float:
+    """Growth rate (1/s) of the antiphase vertical error of the helicopters after a 1 cm
+    antiphase kick (front/rear pairs for pitch, left/right for roll) in the noiseless
+    2000 kg hover: the log ratio of its RMS over 45–55 s and 5–15 s, over 40 s."""
+    import functools
+
+    import multilift_mj.run.simulation as simulation
+    from multilift_mj.control import li2014_design
+
+    if rule:
+        monkeypatch.setattr(simulation, "design_gains", functools.partial(li2014_design.design_gains, **rule))
+    over = {"control.design": "li2014", "noise.enabled": False, "wind.turbulence": False, "wind.speed_mps": 0.0, "sim.duration_s": 60.0}
+    sim = Simulation(load_scenario("hover_mc_cable_angle", over))
+    q = sim.data.qpos
+    col = 0 if axis == "pitch" else 1  # MuJoCo world x = north, y = west (frames)
+    side = np.sign(q[sim.heli_q[:, col]] - q[sim.heli_q[:, col]].mean())
+    q[sim.heli_q[:, 2]] += 0.01 * side  # MuJoCo z up
+    ts = sim.run().timeseries
+    t = ts["t"]
+    rel = ts["heli_pos"][0, :, col] - ts["payload_pos"][0, col]
+    w = np.sign(rel) / np.abs(np.sign(rel)).sum()
+    m = (ts["heli_pos"][:, :, 2] - ts["heli_pos_des"][:, :, 2]) @ w
+
+    def rms(a: float, b: float) -> float:
+        i = (t >= a) & (t < b)
+        return float(np.sqrt(np.mean(m[i] ** 2)))
+
+    assert rms(0.0, 2.0) > 1e-3  # the kick is there (≈ 1 cm)
+    return math.log(rms(45.0, 55.0) / rms(5.0, 15.0)) / 40.0
+
+
+@pytest.mark.parametrize("axis", ["roll", "pitch"])
+def test_rule_damps_the_rocking_modes_the_slower_rule_lets_grow(monkeypatch, axis):
+    """The rule's top_separation = 1.25 is the slowest payload loop at which both rocking
+    modes decay faster than 0.03/s; with the factor-4 separation of the bottom layer applied
+    one level up as well, the roll mode grows (the formation on the measured attitude answers
+    it with > 180° of lag; only the payload PID's rate term damps it)."""
+    assert _rocking_growth(monkeypatch, axis) < -0.03
+    if axis == "roll":
+        assert _rocking_growth(monkeypatch, axis, top_separation=4.0) > 0.03
+
+
+@pytest.mark.parametrize(
+    "name, pos_m, att_deg, tension_n, separation_m",
+    [("transport_4heli", 2.0, 2.0, 23.5e3, 43.5), ("transport_6heli", 1.5, 2.0, 24.0e3, 31.0)],
+)
+def test_li2014_flies_the_transports_as_the_study_reports(name, pos_m, att_deg, tension_n, separation_m):
+    """Issue 15's targets: errors below the study's bounds, the peak tension and the smallest
+    separation within 10 % of its published values; the cone equality on every feasible step."""
+    sim = Simulation(load_scenario(name, {"control.design": "li2014"}))
+    r = sim.run()
+    s = r.summary
+    assert s["stability_code"] == 0.0
+    assert s["sim_time_s"] == pytest.approx(sim.sc.sim.duration_s)
+    assert s["max_pos_err_m"] < pos_m and s["max_att_err_deg"] < att_deg
+    assert abs(s["max_tension_N"] - tension_n) <= 0.1 * tension_n
+    assert abs(s["min_separation_m"] - separation_m) <= 0.1 * separation_m
+    F = r.timeseries["cable_force_cmd"]
+    angle = np.degrees(np.arctan2(np.hypot(F[..., 0], F[..., 1]), -F[..., 2]))
+    ok = r.timeseries["alloc_feasible"]
+    assert ok.mean() > 0.99
+    assert np.abs(angle[ok] - sim.sc.cable.angle_deg).max() < 0.01

@@ -10,13 +10,37 @@ Design rule
    measured acceleration cancels the filter state, so the acceleration loop *is* the command
    filter), K_P = 2ζ_h ω_h m_h, K_I = ω_h² m_h with ζ_h = 1. ω_h is set so that the crossover
    of the position loop without filters, |(2ζω s + ω²)/s²| = 1 at s = jω_c, lies a factor
-   ``bottom_separation`` = 4 below ω_f: ω_c = 1 rad/s, ω_h = ω_c/√(2ζ² + √(4ζ⁴ + 1))
-   = 0.486 rad/s.
+   ``bottom_separation`` = 3 below ω_f: ω_c = 1.33 rad/s, ω_h = ω_c/√(2ζ² + √(4ζ⁴ + 1))
+   = 0.648 rad/s. (The usual factor 3–5 between a loop and the actuator bandwidth; 3 keeps
+   ≥ 40° of phase and ≥ 12 dB of gain margin through the filters, `analyze()["bottom"]`.)
 3. **Top layer** (payload PID, `control.payload.PayloadController` with the measured frame):
-   the same rule one level up: crossover a factor ``top_separation`` = 4 below the
-   helicopters' ω_c: 0.25 rad/s, ζ = 1, so ω_p = 0.25/2.058 = 0.121 rad/s for position and
-   attitude alike (both are realised by moving the helicopters); integral time τ_i = 4/ω_p
-   (the integrator's corner a factor 4 below ω_p costs ≈ 7° of phase at the crossover).
+   crossover a factor ``top_separation`` = 1.25 below the helicopters' ω_c: 1.07 rad/s,
+   ζ = 1, so ω_p = 1.07/2.058 = 0.518 rad/s for position and attitude alike (both are
+   realised by moving the helicopters); integral time τ_i = 4/ω_p (the integrator's corner
+   a factor 4 below ω_p costs ≈ 7° of phase at the crossover).
+
+Why the top layer sits so close to the bottom one (no factor-4 separation): the formation
+feeds the payload's *commanded* acceleration forward to every helicopter (eq 2.22), so the
+helicopters realise the payload loop's commands without their own loop having to be faster;
+what they must not be is the only damping of the payload's rocking modes. With the formation
+built on the *measured* attitude (eqs 2.18–2.21: every payload rotation moves the helicopter
+references on a 50 m lever) the payload's roll and pitch modes on the stiff cables
+(1.3–1.6 s periods here) are answered by the helicopters with more than 180° of lag through
+their loop and the command filters, which pumps energy into them; only the payload PID's rate
+term damps them. Measured in the noiseless 2000 kg hover after a 1 cm antiphase kick of the
+helicopters (growth rate of the antiphase vertical error, 1/s; README):
+
+    top_separation        4        2        1.5      1.25     1
+    roll  (bottom 3)    +0.078   +0.054   +0.003   −0.048   −0.142
+    pitch (bottom 3)    +0.039   −0.010   −0.048   −0.084   −0.144
+    roll  (bottom 4)    +0.075   +0.032   −0.005   −0.039   −0.096
+
+and a payload loop faster than the helicopters' (top_separation < 1) loses the yaw chain's
+gain margin (`analyze()["chain"]["yaw"]`: −1.1 dB at 0.75) and the payload in yaw within
+30–50 s of a transport. 1.25 is the largest separation (the slowest payload loop) at which
+both rocking modes decay faster than 0.03/s (a 30 s envelope time constant), and keeps ≈ 2.3 dB of yaw gain margin (thin; stated).
+Neither the published Monte Carlo tables nor the transports' published errors entered the
+choice (README: the sensitivity of the transports to this factor is reported there).
 
 The linear analysis (`analyze`) then reports, for these gains:
 
@@ -34,7 +58,14 @@ The linear analysis (`analyze`) then reports, for these gains:
   same tangential mechanism, effective mass J_z/(N r_g r_h), r_h the helicopters' ring
   radius). The gated cable damping enters as c/2 (its describing-function gain for a
   sinusoidal stretch rate). Roll and pitch are not analysed (their realisation couples
-  tensions and azimuths).
+  tensions and azimuths): the rocking kicks above, measured in the 3-D simulation, stand in
+  for them (tests/test_li2014.py repeats them).
+
+The ``horizontal`` reduction is pessimistic: at the rule's gains it reports an unstable loop
+(phase margin ≈ −19°) where the simulated hover and both transports are stable, because the
+cone allocation also makes horizontal force by opposite tension changes (a stretch on
+k = 9651 N/m, not a swing against T/L ≈ 120 N/m), which the one-axis model leaves out. It is
+reported, not used for the choice; the simulation's horizontal kick is the check.
 """
 
 from __future__ import annotations
@@ -94,8 +125,8 @@ class Li2014Gains:
 
 
 def design_gains(
-    bottom_separation: float = 4.0,
-    top_separation: float = 4.0,
+    bottom_separation: float = 3.0,
+    top_separation: float = 1.25,
     heli_zeta: float = 1.0,
     payload_zeta: float = 1.0,
     integral_factor: float = 4.0,
