@@ -318,6 +318,11 @@ def cmd_analyze(a: argparse.Namespace) -> int:
         res = analysis.geometry_study(out)
     elif a.study == "controllability":
         res = analysis.controllability_study(out)
+    elif a.study == "li2014-rule":
+        from multilift_mj.studies.li2014_rule import rule_study
+
+        _scenario(a.scenario, None)  # bad name or file: one line, exit 2
+        res = rule_study(out, a.scenario)
     else:
         from multilift_mj.studies.response import moment_response_study
 
@@ -491,9 +496,9 @@ def _register_tools(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", help="folder (default ./renders/wind/)")
     p.set_defaults(func=cmd_wind)
 
-    p = sub.add_parser("analyze", help="attachment geometry, cable-force controllability, moment realisation")
-    p.add_argument("study", choices=["geometry", "controllability", "moment-response"], help="which study to run")
-    p.add_argument("--scenario", default="transport_4heli", help="for moment-response (default transport_4heli)")
+    p = sub.add_parser("analyze", help="attachment geometry, cable-force controllability, moment realisation, the li2014 gain rule")
+    p.add_argument("study", choices=["geometry", "controllability", "moment-response", "li2014-rule"], help="which study to run")
+    p.add_argument("--scenario", default="transport_4heli", help="for moment-response and li2014-rule (default transport_4heli)")
     p.add_argument("--out", help="folder (default ./renders/analysis/)")
     p.set_defaults(func=cmd_analyze)
 

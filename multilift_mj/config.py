@@ -20,7 +20,7 @@ import numpy as np
 
 from multilift_mj import data
 from multilift_mj.config_coerce import coerce
-from multilift_mj.constants import CONTAINER_SIZES_M, GRAVITY, box_inertia
+from multilift_mj.constants import CONTAINER_SIZES_M, GRAVITY, LI2014_BOTTOM_SEPARATION, LI2014_TOP_SEPARATION, box_inertia
 from multilift_mj.control.allocation.settings import AllocatorSettings
 from multilift_mj.faults import Fault, fault_problem, fault_to_raw, parse_faults, set_fault_field
 from multilift_mj.geometry import PAYLOAD_KINDS, max_helicopters
@@ -186,6 +186,10 @@ class ControlConfig:
     #: "li2014" (the source study's OBTLC as written: measured-state formation, hard
     #: cable-angle allocation, incremental outer-loop inversion). README: the two designs.
     design: str = "anchored"
+    #: design = "li2014" only: the gain rule's factors (helicopter crossover = 4 rad/s
+    #: filters / bottom, payload crossover = that / top; control/li2014_design.py).
+    li2014_bottom_separation: float = LI2014_BOTTOM_SEPARATION
+    li2014_top_separation: float = LI2014_TOP_SEPARATION
     # Top layer (payload PID) natural frequencies and damping ratios. Chosen well
     # below the helicopters' bandwidth: the helicopter position loop runs at
     # ~0.8 rad/s through 4 rad/s attitude filters; the payload loop sits lower still.
@@ -504,10 +508,11 @@ def validate(sc: Scenario) -> None:
     _check(k.heli_lead_tau_s >= 0, w, "control.heli_lead_tau_s", k.heli_lead_tau_s, "must be >= 0")
     _check(k.formation_rate_tau_s >= 0, w, "control.formation_rate_tau_s", k.formation_rate_tau_s, "must be >= 0")
     _check(k.rate_filter_tau_s >= 0, w, "control.rate_filter_tau_s", k.rate_filter_tau_s, "must be >= 0")
-    for key in ("pos_omega", "pos_zeta", "att_omega", "att_zeta", "heli_omega", "heli_zeta", "pos_integral_tau_s", "att_integral_tau_s"):
+    for key in ("pos_omega", "pos_zeta", "att_omega", "att_zeta", "heli_omega", "heli_zeta", "pos_integral_tau_s", "att_integral_tau_s",
+                "li2014_bottom_separation", "li2014_top_separation"):  # fmt: skip
         _check(getattr(k, key) > 0, w, f"control.{key}", getattr(k, key), "must be > 0")
-    for key in ("pos_omega", "pos_zeta", "att_omega", "att_zeta", "heli_omega", "heli_zeta"):
-        _check(getattr(k, key) <= 100.0, w, f"control.{key}", getattr(k, key), "must be <= 100 (rad/s or damping ratio)")
+    for key in ("pos_omega", "pos_zeta", "att_omega", "att_zeta", "heli_omega", "heli_zeta", "li2014_bottom_separation", "li2014_top_separation"):
+        _check(getattr(k, key) <= 100.0, w, f"control.{key}", getattr(k, key), "must be <= 100 (rad/s, damping ratio or factor)")
     for key in ("pos_integral_tau_s", "att_integral_tau_s", "rate_filter_tau_s", "formation_rate_tau_s", "heli_lead_tau_s"):
         _check(getattr(k, key) <= 1e6, w, f"control.{key}", getattr(k, key), "must be <= 1e6 s")
     for key in ("pos_integral_limit_mps2", "att_integral_limit_radps2"):

@@ -62,6 +62,11 @@ ATTITUDE_FILTER_OMEGA = 4.0  # rad/s, roll and pitch
 YAW_FILTER_OMEGA = 1.0  # rad/s
 FILTER_ZETA = 0.9
 THRUST_TIME_CONSTANT_S = 0.25
+#: The li2014 gain rule's two factors (a design choice, not a source value; the reasons and
+#: the measurements behind them: control/li2014_design.py): helicopter crossover = filter
+#: bandwidth / bottom, payload crossover = helicopter crossover / top.
+LI2014_BOTTOM_SEPARATION = 3.0
+LI2014_TOP_SEPARATION = 1.25
 #: Command noise standard deviations (SPEC §2.3).
 NOISE_ANGLE_STD_RAD = np.deg2rad(5.0)
 NOISE_THRUST_STD_N = 2668.9

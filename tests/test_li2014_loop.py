@@ -10,6 +10,7 @@ import pytest
 from multilift_mj.config import ConfigError, load_scenario
 from multilift_mj.control.cone import ConeAllocator
 from multilift_mj.control.incremental import IncrementalInversion
+from multilift_mj.control.li2014_design import design_gains
 from multilift_mj.geometry import geometry_matrix
 from multilift_mj.run import Simulation
 
@@ -70,46 +71,26 @@ def test_rl_environment_refuses_li2014_clearly():
 # --------------------------------------------------------------------------------------
 
 
-def _rocking_growth(monkeypatch, axis: str, **rule) -> float:
-    """Growth rate (1/s) of the antiphase vertical error of the helicopters after a 1 cm
-    antiphase kick (front/rear pairs for pitch, left/right for roll) in the noiseless
-    2000 kg hover: the log ratio of its RMS over 45–55 s and 5–15 s, over 40 s."""
-    import functools
-
-    import multilift_mj.run.simulation as simulation
-    from multilift_mj.control import li2014_design
-
-    if rule:
-        monkeypatch.setattr(simulation, "design_gains", functools.partial(li2014_design.design_gains, **rule))
-    over = {"control.design": "li2014", "noise.enabled": False, "wind.turbulence": False, "wind.speed_mps": 0.0, "sim.duration_s": 60.0}
-    sim = Simulation(load_scenario("hover_mc_cable_angle", over))
-    q = sim.data.qpos
-    col = 0 if axis == "pitch" else 1  # MuJoCo world x = north, y = west (frames)
-    side = np.sign(q[sim.heli_q[:, col]] - q[sim.heli_q[:, col]].mean())
-    q[sim.heli_q[:, 2]] += 0.01 * side  # MuJoCo z up
-    ts = sim.run().timeseries
-    t = ts["t"]
-    rel = ts["heli_pos"][0, :, col] - ts["payload_pos"][0, col]
-    w = np.sign(rel) / np.abs(np.sign(rel)).sum()
-    m = (ts["heli_pos"][:, :, 2] - ts["heli_pos_des"][:, :, 2]) @ w
-
-    def rms(a: float, b: float) -> float:
-        i = (t >= a) & (t < b)
-        return float(np.sqrt(np.mean(m[i] ** 2)))
-
-    assert rms(0.0, 2.0) > 1e-3  # the kick is there (≈ 1 cm)
-    return math.log(rms(45.0, 55.0) / rms(5.0, 15.0)) / 40.0
-
-
 @pytest.mark.parametrize("axis", ["roll", "pitch"])
-def test_rule_damps_the_rocking_modes_the_slower_rule_lets_grow(monkeypatch, axis):
+def test_rule_damps_the_rocking_modes_the_slower_rule_lets_grow(axis):
     """The rule's top_separation = 1.25 is the slowest payload loop at which both rocking
     modes decay faster than 0.03/s; with the factor-4 separation of the bottom layer applied
     one level up as well, the roll mode grows (the formation on the measured attitude answers
     it with > 180° of lag; only the payload PID's rate term damps it)."""
-    assert _rocking_growth(monkeypatch, axis) < -0.03
+    from multilift_mj.studies.li2014_rule import calm_hover, rocking_growth
+
+    sc = load_scenario("hover_mc_cable_angle")
+    assert sc.control.li2014_top_separation == 1.25
+    assert rocking_growth(calm_hover(sc), axis) < -0.03
     if axis == "roll":
-        assert _rocking_growth(monkeypatch, axis, top_separation=4.0) > 0.03
+        assert rocking_growth(calm_hover(sc, li2014_top_separation=4.0), axis) > 0.03
+
+
+def test_rule_factors_are_validated_settings():
+    with pytest.raises(ConfigError, match="control.li2014_top_separation"):
+        load_scenario("hover_mc_cable_angle", {"control.li2014_top_separation": 0.0})
+    sim = Simulation(load_scenario("hover_mc_cable_angle", {"control.design": "li2014", "control.li2014_top_separation": 2.0}))
+    assert sim.payload_ctrl.kp_p == pytest.approx(design_gains(3.0, 2.0).pos_omega ** 2)
 
 
 @pytest.mark.parametrize(

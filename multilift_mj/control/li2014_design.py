@@ -82,6 +82,8 @@ from multilift_mj.constants import (
     FILTER_ZETA,
     GRAVITY,
     HELI_MASS_KG,
+    LI2014_BOTTOM_SEPARATION,
+    LI2014_TOP_SEPARATION,
     THRUST_TIME_CONSTANT_S,
     box_inertia,
 )
@@ -125,8 +127,8 @@ class Li2014Gains:
 
 
 def design_gains(
-    bottom_separation: float = 3.0,
-    top_separation: float = 1.25,
+    bottom_separation: float = LI2014_BOTTOM_SEPARATION,
+    top_separation: float = LI2014_TOP_SEPARATION,
     heli_zeta: float = 1.0,
     payload_zeta: float = 1.0,
     integral_factor: float = 4.0,

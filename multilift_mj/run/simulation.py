@@ -137,7 +137,8 @@ class Simulation:
         # Both designs' components exist (the compiled loop carries both states); each
         # layer attribute is the one this design flies.
         self.inversion = HelicopterController(self.n, sc.control, dt=self.dt_c)
-        li = design_gains()  # the li2014 gains: its design rule (control/li2014_design.py)
+        # the li2014 gains: its design rule (control/li2014_design.py)
+        li = design_gains(sc.control.li2014_bottom_separation, sc.control.li2014_top_separation)
         self.incremental = IncrementalInversion(self.n, li.incremental, max_tilt_deg=sc.control.heli_max_tilt_deg)
         self.li_formation = MeasuredFormation(self.g, sc.cable.length_m, self.k, self.dt_c)
         if self.li2014:
