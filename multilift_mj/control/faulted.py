@@ -55,9 +55,10 @@ class ReducedAllocator:
     `cable_angle_rad` are the wrapped allocator's (the compiled loop runs its kernels,
     which answer only inside the bounds, and scatters the answer with `active_idx`)."""
 
-    def __init__(self, inner, active_idx: np.ndarray, n: int, floor: "PullFloor | None" = None) -> None:
+    def __init__(self, inner, active_idx: np.ndarray, n: int, floor: "PullFloor | None" = None, line: "LineSupport | None" = None) -> None:
         self.inner = inner
         self.floor = floor
+        self.line = line
         self.active_idx = np.ascontiguousarray(active_idx, dtype=np.int64)
         self.n_cables = int(n)
         self.soft = getattr(inner, "soft", inner)
@@ -83,6 +84,8 @@ class ReducedAllocator:
         a = np.asarray(cable_angle_rad, dtype=float)
         if a.ndim == 1 and a.shape[0] == self.n_cables:
             cable_angle_rad = a[self.active_idx]
+        if self.line is not None and self.line.on[0]:
+            return self._line_allocate(np.asarray(wrench_body, dtype=float))
         w = wrench_body if self.floor is None else self.floor.project(wrench_body)
         res = self.inner.allocate(w, cable_angle_rad)
         sub = res.forces_body
@@ -100,6 +103,22 @@ class ReducedAllocator:
             angles[self.active_idx] = res.cable_angles_deg
             extra["cable_angles_deg"] = angles
         return dataclasses.replace(res, forces_body=forces, tensions=tensions, **extra)
+
+
+    def _line_allocate(self, w: np.ndarray):
+        """A support left on a line (`LineSupport`): its rule's answer, with a result of the
+        inner allocator's kind (status ok within the bounds; otherwise the same forces,
+        flagged out of bounds, as the compiled loop's Python step)."""
+        from multilift_mj.control.allocation.allocator import AllocationResult, AllocationStatus
+        from multilift_mj.geometry import geometry_matrix
+
+        sub = np.zeros((self.active_idx.size, 3))
+        ok = bool(line_allocate(self.line, w, sub))
+        forces = np.zeros((self.n_cables, 3))
+        forces[self.active_idx] = sub
+        tensions = np.sqrt(np.einsum("ij,ij->i", forces, forces))
+        achieved = geometry_matrix(self.line.g) @ sub.reshape(-1)
+        return AllocationResult(forces, tensions, achieved, ok, AllocationStatus.OK if ok else AllocationStatus.CLIPPED_LEAST_NORM, 0)
 
 
 class PullFloor:
@@ -142,6 +161,119 @@ class PullFloor:
 #: Where `PullFloor` puts a pull it lifts: this fraction above the floor (clear of the
 #: allocator's bound, whose rows sit 1e-7·T_max inside it).
 PULL_FLOOR_MARGIN = 1e-3
+
+
+class LineSupport(NamedTuple):
+    """Three cables, the CG above the line of two of them (a corner of four lost): the
+    allocation of a support left on a line, with either design.
+
+    With three cables every vertical pull is fixed by the wrench (`PullFloor`): the third
+    cable's (the *held* one, off the line) is V = (m_e + h f_⊥)/c up to signs — 1.4 N per
+    newton of horizontal force command on the 2000 kg hover (h the attachments' height
+    above the CG, c the held attachment's distance from the line, m_e the moment about
+    it, f_⊥ the force across it) — and its small share swings its direction, and so its
+    helicopter's place, by metres. Here the held cable's force is a constant vector
+    instead, T(t)·u (u the commanded cable direction in the allocation frame, T ramped
+    (1 − cos) from `tension[0]` at `t0` to `tension[1]` over `ramp_s`), and the two
+    cables of the line take the rest, F_line = M (w − G_held T u) (`M` (6, 6)): they
+    realise the force, the yaw moment and the moment about the horizontal axis along ⊥
+    the line exactly; the moment about the line is the one they make (h × their force
+    across it): it is not controlled, the container hangs from the line as a pendulum
+    (its CG h below it: passively stable) at the trim the held pull sets
+    (`run.faults.pendulum_trim`). The line's internal force (along it, one cable
+    against the other: the null space of the pair) is chosen least in the cables'
+    squared distance from their commanded directions; M holds that choice.
+
+    Off unless `on[0]` (the compiled loop carries it for every run)."""
+
+    on: np.ndarray  # (1,) bool
+    M: np.ndarray  # (6, 6): the line cables' forces (stacked) = M (w − g_held × T u)
+    Gu: np.ndarray  # (6,) the wrench of the held cable per newton of its tension
+    u: np.ndarray  # (3,) the held cable's direction (allocation frame)
+    idx: np.ndarray  # (3,) int64: the line cables', then the held one's place among the three
+    bounds: np.ndarray  # (3, 2) N: [T_min, T_max] of each of the three (allocator order)
+    tension: np.ndarray  # (2,) N: the held tension at t0 and after the ramp
+    t0: np.ndarray  # (1,) s
+    ramp_s: np.ndarray  # (1,) s
+    clock: np.ndarray  # (1,) s: the control step's time (set by the loop before it allocates)
+    g: np.ndarray  # (3, 3) the three attachment points (allocator order)
+
+    @staticmethod
+    def none() -> "LineSupport":
+        return LineSupport(np.zeros(1, dtype=np.bool_), np.zeros((6, 6)), np.zeros(6), np.zeros(3), np.arange(3, dtype=np.int64),
+                           np.zeros((3, 2)), np.zeros(2), np.zeros(1), np.zeros(1), np.zeros(1), np.zeros((3, 3)))  # fmt: skip
+
+    def set(self, attachments: np.ndarray, held: int, alpha_rad: np.ndarray, bounds_N: np.ndarray, tension_N: tuple[float, float],
+            t0: float, ramp_s: float) -> None:  # fmt: skip
+        """Hold cable `held` (0..2 of `attachments` (3, 3)), the cables at angles alpha_rad
+        (3,) in their attachments' vertical planes, bounds_N (3, 2) (in place; turns it on)."""
+        from multilift_mj.geometry import geometry_matrix
+
+        g = np.asarray(attachments, dtype=float)
+        a = np.asarray(alpha_rad, dtype=float)
+        beta = np.arctan2(g[:, 1], g[:, 0])
+        dirs = np.column_stack([np.sin(a) * np.cos(beta), np.sin(a) * np.sin(beta), -np.cos(a)])
+        line = [j for j in range(3) if j != held]
+        e = g[line[1], :2] - g[line[0], :2]
+        e = e / np.linalg.norm(e)
+        d = np.array([0.0, 0.0, 0.0, e[0], e[1], 0.0])  # the moment about the line
+        G2 = geometry_matrix(g[line])
+        U, _, Vt = np.linalg.svd(G2)
+        n_r, v = U[:, 5], Vt[5]  # what the pair cannot make; their internal force
+        proj = np.eye(6) - np.outer(d, n_r) / (n_r @ d)  # replaces the moment about the line by theirs
+        P = np.zeros((6, 6))
+        for k in range(2):
+            P[3 * k : 3 * k + 3, 3 * k : 3 * k + 3] = np.eye(3) - np.outer(dirs[line[k]], dirs[line[k]])
+        Q = np.eye(6) - np.outer(v, v @ P) / (v @ P @ v)  # least squared distance from the commanded directions
+        self.M[:] = Q @ np.linalg.pinv(G2) @ proj
+        self.u[:] = dirs[held]
+        self.Gu[:] = geometry_matrix(g[[held]]) @ dirs[held]
+        self.idx[:] = [line[0], line[1], held]
+        self.bounds[:] = bounds_N
+        self.tension[:] = tension_N
+        self.t0[0], self.ramp_s[0], self.clock[0] = t0, ramp_s, t0
+        self.g[:] = g
+        self.on[0] = True
+
+
+def level_pulls(attachments: np.ndarray, weight_N: float) -> np.ndarray:
+    """(3,) three cables' vertical pulls in a still, level hover, N (`PullFloor`)."""
+    return PullFloor(attachments, 0.0).pulls(np.array([0.0, 0.0, -weight_N, 0.0, 0.0, 0.0]))
+
+
+@njit
+def held_tension(ls, t):
+    """The held cable's tension at time t, N (`LineSupport`)."""
+    if ls.ramp_s[0] <= 0.0 or t >= ls.t0[0] + ls.ramp_s[0]:
+        return ls.tension[1]
+    tau = max(t - ls.t0[0], 0.0)
+    return ls.tension[0] + 0.5 * (1.0 - math.cos(math.pi * tau / ls.ramp_s[0])) * (ls.tension[1] - ls.tension[0])
+
+
+@njit
+def line_allocate(ls, w, forces):
+    """The three cables' forces (3, 3) for the wrench w (6,) (`LineSupport`, at its clock;
+    into `forces`, allocator order); whether every tension is within its bounds."""
+    T = held_tension(ls, ls.clock[0])
+    r = np.empty(6)
+    for j in range(6):
+        r[j] = w[j] - T * ls.Gu[j]
+    ok = True
+    for k in range(2):
+        i = ls.idx[k]
+        s = 0.0
+        for j in range(3):
+            f = 0.0
+            for m in range(6):
+                f += ls.M[3 * k + j, m] * r[m]
+            forces[i, j] = f
+            s += f * f
+        s = math.sqrt(s)
+        ok = ok and ls.bounds[i, 0] <= s <= ls.bounds[i, 1]
+    h = ls.idx[2]
+    for j in range(3):
+        forces[h, j] = T * ls.u[j]
+    return ok and ls.bounds[h, 0] <= T <= ls.bounds[h, 1]
 
 
 @njit

@@ -39,7 +39,7 @@ import numpy as np
 from multilift_mj import frames
 from multilift_mj.control import allocation as al
 from multilift_mj.control.cone import ConeAllocator, cone_allocate
-from multilift_mj.control.faulted import escape_references, scatter_forces, trim_desired
+from multilift_mj.control.faulted import escape_references, line_allocate, scatter_forces, trim_desired
 from multilift_mj.control.filters import update_state
 from multilift_mj.control.formation import cable_geometry
 from multilift_mj.control.helicopter import invert_commands, lead_terms
@@ -146,6 +146,7 @@ class LoopParts(NamedTuple):
     alloc_idx: np.ndarray  # (M,) int64
     escape: object  # control.faulted.EscapeState
     trim: object  # control.faulted.TrimState: the desired attitude's trim (off unless a fault needs one)
+    line: object  # control.faulted.LineSupport: a support left on a line (off unless a fault needs one)
 
 
 class Scratch(NamedTuple):
@@ -243,7 +244,10 @@ def _run_steps(p, scr, istate):  # pragma: no cover - compiled
         force, moment, wrench, acc_cmd, wdot_cmd = pid_update(p.pid, des[0], des[1], des[2], des[3], des[4], des[5], pos, vel,
                                                               euler, omega, R_frame, p.pid.rate_alpha)  # fmt: skip
         # ---- Simulation.allocate (Python answers what the compiled allocation cannot) ----
-        if p.li2014:
+        p.line.clock[0] = t
+        if p.line.on[0]:  # a support left on a line (= ReducedAllocator.allocate); Python flags an answer out of bounds
+            allocated = line_allocate(p.line, wrench, forces_alloc)
+        elif p.li2014:
             allocated = cone_allocate(p.cone, wrench, p.cone_alpha, forces_alloc)
         else:
             allocated = p.alloc_on and al.compiled_allocate(wrench, p.alloc, forces_alloc)
@@ -334,7 +338,7 @@ def loop_parts(sim: "Simulation", rec: "Recorder") -> LoopParts:
                      sim.payload_ctrl.kernel_state(), (not sim.li2014) and np.array_equal(soft.cable_angle_rad, np.asarray(sim.alpha)[alloc_idx]), soft.kernel_state(),
                      rcg, sim.inversion.kernel_state(with_lead=not sim.li2014), sim.cmd_noise.kernel_state(), rec.kernel_state(),
                      sim.li2014, cone, np.array(sim.alpha, dtype=float)[alloc_idx], sim.li_formation.kernel_state(),
-                     sim.incremental.kernel_state(), alloc_idx, sim.escape, sim.attitude_trim)  # fmt: skip
+                     sim.incremental.kernel_state(), alloc_idx, sim.escape, sim.attitude_trim, sim.line_support)  # fmt: skip
 
 
 _PLACEHOLDER_CONES: dict = {}

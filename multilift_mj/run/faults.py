@@ -31,7 +31,7 @@ from multilift_mj import frames
 from multilift_mj.constants import GRAVITY
 from multilift_mj.control.allocation import CableForceAllocator
 from multilift_mj.control.cone import ConeAllocator
-from multilift_mj.control.faulted import TRIM_RAMP_S, PullFloor, ReducedAllocator, TrimmedTrajectory
+from multilift_mj.control.faulted import TRIM_RAMP_S, LineSupport, PullFloor, ReducedAllocator, TrimmedTrajectory, level_pulls, line_allocate
 from multilift_mj.control.formation import cable_geometry
 from multilift_mj.faults import HELI_MAX_THRUST_N, Fault, usable_tension_N
 from multilift_mj.run.assembly import allocator_settings
@@ -53,6 +53,19 @@ MIN_FAULT_CABLE_ANGLE_DEG = 20.0
 #: that hangs on the trim moves ~1.4 N per newton of horizontal force command on the
 #: 2000 kg hover).
 TRIM_PULL_N = 2000.0
+#: The held pull of a support left on a line (`FaultRunner._hold_rule`), as a fraction of
+#: the weight's share per cable before the fault: 1 = the pull it carried (W/4 on four
+#: cables; 6.1 kN of tension at 37° on the 2000 kg hover), so its helicopter need not
+#: move at the break, ~30 σ above slack (measured in that hover's turbulence: σ = 0.2 kN
+#: between measured and commanded tension); its trim is ≈ 10° about the line there.
+HOLD_SHARE = 0.5
+#: The held pull starts at HOLD_START × the share at detection and is ramped to
+#: HOLD_SHARE × the share over HOLD_RAMP_S.
+HOLD_START = 0.2
+HOLD_RAMP_S = 8.0
+#: Fixed-point passes of trim → trimmed cable angles → held direction → trim (the
+#: coupling is weak: three passes settle it to < 1e-6 rad).
+HOLD_TRIM_ITERATIONS = 3
 #: The first trim's pulls sit this fraction above T_min.
 FIRST_TRIM_MARGIN = 0.05
 #: The allocator's lower tension bound after a fault, N (project choice, below the
@@ -154,6 +167,65 @@ def balancing_trim(attachments: np.ndarray, weight_N: float, alpha_rad: float | 
     return np.array([math.asin(v / math.cos(theta)), theta, 0.0])
 
 
+def pendulum_trim(line: LineSupport, weight_N: float, aero_body: np.ndarray) -> np.ndarray | None:
+    """The payload's attitude (roll, pitch, 0) rad at which it hangs in equilibrium from a
+    support left on a line (`LineSupport`, its held tension after the ramp), tilted about
+    the line alone; None when no tilt up to 60° does.
+
+    Hanging from the two cables of the line the container is a pendulum about it (its CG
+    h below the line); the held cable lifts its corner and the weight's body component
+    across the line balances it: in a still hover sin φ = c·V / (h·W) (c the held
+    attachment's distance from the line, V its vertical pull). Solved here with the aero
+    load: the tilt s (the weight's body-horizontal component / W, across the line) at
+    which the line rule's answer to the hover wrench `hover_wrench` makes its moment
+    about the line as well (the one component the rule leaves to the pendulum)."""
+    from scipy.optimize import brentq
+
+    from multilift_mj.geometry import geometry_matrix
+
+    g = line.g
+    e = g[line.idx[1], :2] - g[line.idx[0], :2]
+    e = e / np.linalg.norm(e)
+    n = np.array([-e[1], e[0]])
+    G = geometry_matrix(g)
+    clock = float(line.clock[0])
+    line.clock[0] = line.t0[0] + line.ramp_s[0]  # after the ramp
+
+    def euler(s: float) -> np.ndarray:
+        theta = math.asin(-s * n[0])
+        return np.array([math.asin(s * n[1] / math.cos(theta)), theta, 0.0])
+
+    def residual(s: float) -> float:
+        w = hover_wrench(weight_N, euler(s), aero_body)
+        F = np.zeros((3, 3))
+        line_allocate(line, w, F)
+        return float((w - G @ F.reshape(-1))[3:5] @ e)
+
+    lim = math.sin(math.radians(60.0))
+    try:
+        if residual(-lim) * residual(lim) > 0.0:
+            return None
+        return euler(brentq(residual, -lim, lim, xtol=1e-12))
+    finally:
+        line.clock[0] = clock
+
+
+def trimmed_cable_angles(attachments: np.ndarray, alpha_rad: np.ndarray, trim: np.ndarray) -> np.ndarray:
+    """(M,) rad the cable angles in the body frame of a payload trimmed by `trim` (roll,
+    pitch, 0) rad that keep each cable's direction in the world as it was level, at
+    angle alpha_rad (M,) in the vertical plane of its attachment's azimuth: the allocator
+    asks for its cable angle in the body frame, and the formation is placed around the
+    desired (trimmed) pose, so an untrimmed angle would swing the whole formation by
+    the trim (50 m cables × 10° = 9 m). The azimuths follow freely (the allocator
+    takes them from its last answer)."""
+    g = np.asarray(attachments, dtype=float)
+    a = np.asarray(alpha_rad, dtype=float)
+    beta = np.arctan2(g[:, 1], g[:, 0])
+    d = np.column_stack([np.sin(a) * np.cos(beta), np.sin(a) * np.sin(beta), -np.cos(a)])
+    d_body = d @ frames.euler_to_dcm_one(np.asarray(trim, dtype=float))  # rows Rᵀ d_i
+    return np.arccos(np.clip(-d_body[:, 2], -1.0, 1.0))
+
+
 def post_fault_cable_angle(make, attachments: np.ndarray, alpha_deg: float, weight_N: float, bounds_N: np.ndarray,
                            tension_min_N: float, aero_body: np.ndarray, offsets_rad: np.ndarray | float = 0.0) -> tuple[float, np.ndarray, np.ndarray]:  # fmt: skip
     """The rule for the commanded cable angle after a fault, deg, and the payload's
@@ -243,6 +315,7 @@ class FaultRunner:
         sim.hook.active[:] = True
         sim.escape.on[:] = False
         sim.attitude_trim.on[0] = False
+        sim.line_support.on[0] = False
         sim.allocator, sim.alpha, sim.trajectory = self._sim_saved
         self._plan()
 
@@ -308,15 +381,56 @@ class FaultRunner:
         aero = self._aero = self._aero_now()
         alpha_sc = math.radians(float(sim.sc.cable.angle_deg))
         alpha0 = np.asarray(self._sim_saved[1], dtype=float) * np.ones(sim.n)  # the layout's angles (N,)
-        self.cable_angle_deg, first, trim = post_fault_cable_angle(make, g, float(sim.sc.cable.angle_deg), weight, bounds, settings.tension_min_N, aero,
-                                                                   alpha0[keep] - alpha_sc)  # fmt: skip
-        # Every cable's angle moves by the rule's change (a layout keeps its staggering).
+        line = self._line_rule(g, alpha0[keep], bounds, settings.tension_min_N, weight, aero, float(base.tension_min_N))
+        if line is not None:
+            self.cable_angle_deg, (line_angles, trim) = float(sim.sc.cable.angle_deg), line
+            first, floor, ramp = trim, None, 0.0
+        else:
+            self.cable_angle_deg, first, trim = post_fault_cable_angle(make, g, float(sim.sc.cable.angle_deg), weight, bounds, settings.tension_min_N, aero,
+                                                                       alpha0[keep] - alpha_sc)  # fmt: skip
+            floor, ramp = (PullFloor(g, settings.tension_min_N) if keep.size == 3 else None), TRIM_RAMP_S
+        # Every cable's angle moves by the rule's change (a layout keeps its staggering);
+        # on a line support, by the trim's tilt (`trimmed_cable_angles`).
         sim.alpha = alpha0 + (math.radians(self.cable_angle_deg) - alpha_sc)
-        floor = PullFloor(g, settings.tension_min_N) if keep.size == 3 else None
-        sim.allocator = ReducedAllocator(make(), keep, sim.n, floor)
+        if line is not None:
+            sim.alpha[keep] = line_angles
+        held = sim.line_support if line is not None else None
+        sim.allocator = ReducedAllocator(make(), keep, sim.n, floor, held)
         self.trim_rad = trim
-        self._start_trim(first, trim, TRIM_RAMP_S)
-        self._reseed_formation_rates(make, hover_wrench(weight, first, aero), keep)
+        self._start_trim(first, trim, ramp)
+        self._reseed_formation_rates(lambda: ReducedAllocator(make(), np.arange(keep.size), keep.size, floor, held), hover_wrench(weight, first, aero), keep)
+
+    def _line_rule(self, g: np.ndarray, alpha: np.ndarray, bounds: np.ndarray, t_min: float, weight: float, aero: np.ndarray,
+                   level_min_N: float) -> tuple[np.ndarray, np.ndarray] | None:  # fmt: skip
+        """The rule for a support left on a line (`control.faulted.LineSupport`): with three
+        cables whose still, level hover leaves one of them below the scenario's lower
+        tension bound `level_min_N` (the CG on or near the line of the other two), that
+        cable's force is held: its vertical pull ramped from `HOLD_START` to `HOLD_SHARE` ×
+        the weight / N (N the team's size before any fault) over `HOLD_RAMP_S`, along its
+        commanded direction, and the payload trimmed about the line by statics
+        (`pendulum_trim`), the cable angles compensated for the trim. Turns
+        `sim.line_support` on and returns (the cable angles (3,) rad, the trim), or None (off).
+        The trim steps in at detection (the cable angles are those of the trim: a ramp of
+        it would swing the formation by the difference)."""
+        sim = self.sim
+        ls = sim.line_support
+        ls.on[0] = False
+        if g.shape[0] != 3:
+            return None
+        held = int(np.argmin(level_pulls(g, weight)))
+        if level_pulls(g, weight)[held] >= level_min_N:
+            return None
+        share = weight / sim.n
+        lims = np.column_stack([np.full(3, t_min), bounds])
+        trim = np.zeros(3)
+        for _ in range(HOLD_TRIM_ITERATIONS):  # the angles follow the trim, the held direction the angles
+            a = trimmed_cable_angles(g, alpha, trim)
+            ls.set(g, held, a, lims, (HOLD_START * share / math.cos(a[held]), HOLD_SHARE * share / math.cos(a[held])), float(sim.data.time), HOLD_RAMP_S)
+            trim = pendulum_trim(ls, weight, aero)
+            if trim is None:
+                ls.on[0] = False
+                return None
+        return a, trim
 
     def _aero_now(self) -> np.ndarray:
         """(6,) FRD the container's aero load at the desired velocity in the mean wind,

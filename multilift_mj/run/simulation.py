@@ -39,7 +39,7 @@ from multilift_mj import frames
 from multilift_mj.config import Scenario
 from multilift_mj.control.allocation import CableForceAllocator
 from multilift_mj.control.cone import ConeAllocator
-from multilift_mj.control.faulted import EscapeState, TrimState, escape_references
+from multilift_mj.control.faulted import EscapeState, LineSupport, TrimState, escape_references
 from multilift_mj.control.filters import FilteredDerivative
 from multilift_mj.control.formation import HelicopterReference, cable_geometry
 from multilift_mj.control.helicopter import HelicopterController
@@ -176,6 +176,7 @@ class Simulation:
         #: Helicopters that left the formation (faults), and the scenario's fault events.
         self.escape = EscapeState.none(self.n)
         self.attitude_trim = TrimState.none()  # added to the desired attitude (`control.faulted.TrimmedTrajectory`)
+        self.line_support = LineSupport.none()  # a support left on a line (`control.faulted.LineSupport`)
         self.faults = FaultRunner(self) if sc.faults else None
 
     def _build_model(self, sc: Scenario, key: tuple) -> None:
@@ -228,6 +229,7 @@ class Simulation:
 
     def allocate(self, cmd: PayloadCommand):
         """Middle layer: cable forces (body) for the commanded wrench."""
+        self.line_support.clock[0] = self.data.time  # = the compiled loop's (a held cable's tension runs on time)
         if self.probe is None or self.probe.allocation is None:
             return self.allocator.allocate(cmd.wrench_body, self.alpha)
         t0 = time.perf_counter()
