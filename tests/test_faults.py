@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pytest
 
+from multilift_mj import frames
 from multilift_mj.config import ConfigError, load_scenario
 from multilift_mj.constants import GRAVITY, HELI_MASS_KG
 from multilift_mj.control.allocation import CableForceAllocator
@@ -249,3 +250,78 @@ def test_undo_puts_the_model_and_the_parts_back():
     assert sim.hook.active.all() and not sim.escape.on.any() and not sim.attitude_trim.on[0]
     assert (sim.allocator, sim.alpha, sim.trajectory) == (allocator, alpha, trajectory)
     assert sim.faults.next_step == 0 and len(sim.faults.events) == 4
+
+
+# --- a support left on a line (a corner of four lost) ------------------------------------------
+
+
+def _line(held_tension=(1000.0, 2500.0), alpha_deg=37.0):
+    from multilift_mj.control.faulted import LineSupport
+
+    g = attachment_points(4)[1:]  # cables 2, 3, 4: the CG above the line of 2 and 4
+    ls = LineSupport.none()
+    ls.set(g, 1, np.full(3, math.radians(alpha_deg)), np.column_stack([np.full(3, 300.0), np.full(3, 26703.0)]), held_tension, 10.0, 8.0)
+    return g, ls
+
+
+def test_line_support_meets_the_claimed_wrench_exactly():
+    """The held cable's force is exactly T(t)·u; the line's two cables meet the force, the
+    yaw moment and the moment across the line to round-off; only the moment about the
+    line (the pendulum's) differs from the command."""
+    from multilift_mj.control.faulted import held_tension, line_allocate
+
+    g, ls = _line()
+    G = geometry_matrix(g)
+    e = (g[2, :2] - g[0, :2]) / np.linalg.norm(g[2, :2] - g[0, :2])
+    rng = np.random.default_rng(5)
+    for t, T in ((10.0, 1000.0), (14.0, 1750.0), (30.0, 2500.0)):
+        ls.clock[0] = t
+        assert held_tension(ls, t) == pytest.approx(T, rel=1e-12)
+        for _ in range(5):
+            w = hover_wrench(W_2000, np.radians([-3.0, 3.0, 0.0]), np.zeros(6)) + rng.normal(0, 300, 6)
+            F = np.zeros((3, 3))
+            assert line_allocate(ls, w, F)
+            np.testing.assert_array_equal(F[1], T * ls.u)
+            assert np.linalg.norm(F[1]) == pytest.approx(T, rel=1e-12) and F[1, 2] < 0.0  # it pulls, along its commanded direction
+            r = G @ F.reshape(-1) - w
+            tol = 1e-9 * np.abs(w).max()
+            np.testing.assert_allclose(r[:3], 0.0, atol=tol)  # force
+            assert abs(r[5]) < tol and abs(r[3:5] @ np.array([-e[1], e[0]])) < tol  # yaw, across the line
+            assert np.all(F[:, 2] < 0.0)  # every cable pulls
+
+
+def test_pendulum_trim_is_the_statics_of_the_held_pull():
+    """Still air: the container hangs from the line tilted about it by sin φ = c·V/(h·W)."""
+    from multilift_mj.run.faults import pendulum_trim
+
+    g, ls = _line()
+    trim = pendulum_trim(ls, W_2000, np.zeros(6))
+    V = -2500.0 * ls.u[2]
+    a, b = g[2, :2] - g[0, :2], g[1, :2] - g[0, :2]
+    c = abs(a[0] * b[1] - a[1] * b[0]) / np.linalg.norm(a)  # 0.658 m
+    R = frames.euler_to_dcm_one(trim)
+    tilt = math.acos(R[2, 2])
+    # the small horizontal share of the held cable's moment shifts it by < 2 %
+    assert tilt == pytest.approx(math.asin(c * V / (0.94 * W_2000)), rel=0.02)
+    axis = np.array([trim[0], trim[1]]) / np.linalg.norm(trim[:2])
+    assert abs(axis @ (g[2, :2] - g[0, :2])) / np.linalg.norm(g[2, :2] - g[0, :2]) == pytest.approx(1.0, abs=1e-3)  # about the line
+
+
+def test_a_corner_break_holds_the_third_cable():
+    """The rule after cable 1 of four breaks: cable 3 (off the line of 2 and 4) is held at
+    HOLD_START × W/4 of vertical pull at detection, ramped to HOLD_SHARE × W/4; the broken
+    cable reads exactly 0; the payload's trim is the pendulum's."""
+    from multilift_mj.run import faults as rf
+
+    sc = load_scenario("hover_mc_cable_angle", {**BREAK_1, "faults.1.t_s": 0.0, "sim.duration_s": 1.0})
+    sim = Simulation(sc, loop="python")
+    sim.faults.apply_due(0)
+    ls = sim.line_support
+    assert ls.on[0] and list(ls.idx) == [0, 2, 1]  # of cables 2, 3, 4: the held one is cable 3
+    share = sim.mass * GRAVITY / 4
+    np.testing.assert_allclose(-ls.tension * ls.u[2], [rf.HOLD_START * share, rf.HOLD_SHARE * share], rtol=1e-12)
+    res = sim.allocator.allocate(hover_wrench(sim.mass * GRAVITY, sim.faults.trim_rad, sim.faults._aero), sim.alpha)
+    assert res.feasible and np.all(res.forces_body[0] == 0.0) and res.tensions[0] == 0.0
+    assert res.tensions[2] == pytest.approx(ls.tension[0], rel=1e-12)
+    assert sim.faults.cable_angle_deg == 37.0
+    assert 3.0 < math.degrees(np.linalg.norm(sim.faults.trim_rad)) < 6.0

@@ -53,14 +53,17 @@ MIN_FAULT_CABLE_ANGLE_DEG = 20.0
 #: that hangs on the trim moves ~1.4 N per newton of horizontal force command on the
 #: 2000 kg hover).
 TRIM_PULL_N = 2000.0
-#: The held pull of a support left on a line (`FaultRunner._hold_rule`), as a fraction of
-#: the weight's share per cable before the fault: 1 = the pull it carried (W/4 on four
-#: cables; 6.1 kN of tension at 37° on the 2000 kg hover), so its helicopter need not
-#: move at the break, ~30 σ above slack (measured in that hover's turbulence: σ = 0.2 kN
-#: between measured and commanded tension); its trim is ≈ 10° about the line there.
+#: A support left on a line (`FaultRunner._line_rule`): the held cable's vertical pull,
+#: as a fraction of the weight's share per cable before the fault (W/N), ramped (1 − cos)
+#: from HOLD_START to HOLD_SHARE over HOLD_RAMP_S from detection. Project choices,
+#: measured on fault_cable_break_4heli (2000 kg, 10 m/s turbulent wind; README):
+#: HOLD_SHARE = 0.5 holds 2.45 kN (3.3 kN of tension at 37°), 16 σ above slack for the
+#: σ = 0.2 kN between measured and commanded tension in that hover, for a trim of 4.5°
+#: (1.0, the pull it had, trimmed 9.6° and swung to 12°, recovering no sooner); it
+#: starts at 0.2 (1 kN: the two line cables swing 1.6 m sideways at detection to balance
+#: its horizontal pull, instead of 8 m at the full share), its helicopter moving
+#: 0.5 m in along its cable; the ramp is slow against the helicopters' ~0.5 s.
 HOLD_SHARE = 0.5
-#: The held pull starts at HOLD_START × the share at detection and is ramped to
-#: HOLD_SHARE × the share over HOLD_RAMP_S.
 HOLD_START = 0.2
 HOLD_RAMP_S = 8.0
 #: Fixed-point passes of trim → trimmed cable angles → held direction → trim (the
