@@ -325,3 +325,20 @@ def test_a_corner_break_holds_the_third_cable():
     assert res.tensions[2] == pytest.approx(ls.tension[0], rel=1e-12)
     assert sim.faults.cable_angle_deg == 37.0
     assert 3.0 < math.degrees(np.linalg.norm(sim.faults.trim_rad)) < 6.0
+
+
+@pytest.mark.skipif(not native.AVAILABLE, reason="numba not available")
+def test_thrust_degradation_is_flown_in_a_shipped_scenario():
+    """fault_thrust_degradation_6heli (the whole 520 s transport; compiled loop, ~6 s):
+    helicopter 1 at 0.9 of its thrust from 200 s; the rule takes the six to 27°, they
+    recover within 1 m and 2° and, from 10 s after the fault on, every cable stays within
+    its capacity, helicopter 1's at its lowered bound 0.9·53.4 kN − 26.7 kN."""
+    res = Simulation(load_scenario("fault_thrust_degradation_6heli")).run()
+    (f,) = res.summary["faults"]
+    assert res.summary["diverged"] is False and f["recovered"] is True and f["recovery_time_s"] < 10.0
+    assert f["cable_angle_deg_after"] == 27.0
+    assert f["capacity_N"][0] == pytest.approx(usable_tension_N(0.9, 26703.0))
+    assert all(p <= c for p, c in zip(f["peak_tension_settled_N"], f["capacity_N"]))
+    assert f["min_separation_after_respacing_m"] >= 26.0
+    ts = res.timeseries
+    assert np.all(ts["tension"] >= 0.0)  # a cable never pushes
