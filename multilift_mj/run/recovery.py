@@ -40,10 +40,12 @@ SETTLE_S = 10.0
 DESIGN_HANDLES = {
     "anchored": "helicopter_loss: recovers for a corner helicopter of six (1 or 3: five carry the 9500 kg transport to "
     "the end, fault_heli_loss_6heli), diverges for a mid-side one (5: the rule's 11° step of the cable angle); "
-    "cable_break of a corner of four: diverges (fault_cable_break_4heli: the third cable hangs on the payload's tilt); "
-    "thrust_degradation: reallocates with the lowered bound (not measured in a shipped scenario)",
-    "li2014": "cable_break of a corner of four: drifts off (25 m position error 47 s after the break); "
-    "helicopter_loss and thrust_degradation: reallocates as the anchored design (not measured in a shipped scenario)",
+    "cable_break of a corner of four: recovers (fault_cable_break_4heli: cable 3 held, the container hangs from the "
+    "line of cables 2 and 4, back within 1 m and 2° 11.9 s after the break); thrust_degradation: recovers at 0.9 of "
+    "a helicopter's thrust (fault_thrust_degradation_6heli, 4.2 s), diverges at 0.85 and 0.8 (the rule's step to 23°)",
+    "li2014": "cable_break of a corner of four: holds on with cable 3 taut but drifts off (it sits up to 10 m off its "
+    "reference in that wind before the break; 25 m position error 44.6 s after it); helicopter_loss of a corner of six: "
+    "diverges (fault_heli_loss_6heli: 25 m position error 55.8 s after the loss, tensions to 35.2 kN)",
 }
 
 
