@@ -50,6 +50,8 @@ class ReducedAllocator:
     * three cables: their vertical pulls are fixed by the wrench (`PullFloor`); where one
       would fall below the lower bound, the wrench's horizontal force is moved, least
       in norm, until it does not (priority to the vertical force and the moments);
+    * a support left on a line (`line`, a `LineSupport` that is on): its rule answers
+      instead of the wrapped allocator (the compiled loop runs `line_allocate` too);
     * a fallback all the same: the forces of the last answer that had one are repeated
       (status and `feasible` stay the fallback's: the top layer holds its integrators). `kernel_state()`, `soft` and
     `cable_angle_rad` are the wrapped allocator's (the compiled loop runs its kernels,
