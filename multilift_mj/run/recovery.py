@@ -43,9 +43,10 @@ DESIGN_HANDLES = {
     "cable_break of a corner of four: recovers (fault_cable_break_4heli: cable 3 held, the container hangs from the "
     "line of cables 2 and 4, back within 1 m and 2° 11.9 s after the break); thrust_degradation: recovers at 0.9 of "
     "a helicopter's thrust (fault_thrust_degradation_6heli, 4.2 s), diverges at 0.85 and 0.8 (the rule's step to 23°)",
-    "li2014": "cable_break of a corner of four: holds on with cable 3 taut but drifts off (it sits up to 10 m off its "
-    "reference in that wind before the break; 25 m position error 44.6 s after it); helicopter_loss of a corner of six: "
-    "diverges (fault_heli_loss_6heli: 25 m position error 55.8 s after the loss, tensions to 35.2 kN)",
+    "li2014": "thrust_degradation: recovers at 0.9 of a helicopter's thrust (fault_thrust_degradation_6heli: "
+    "stability 0, every tension within capacity also in the transient, peak error 1.15 m and 2.6°); cable_break of a "
+    "corner of four: holds on (cable 3 taut) but does not return within 1 m and 2° (peak error 4.9 m and 14.6°); "
+    "helicopter_loss of a corner of six: diverges (fault_heli_loss_6heli: attitude error above 45° 10 s after the loss)",
 }
 
 
