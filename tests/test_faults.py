@@ -247,7 +247,7 @@ def test_undo_puts_the_model_and_the_parts_back():
     sim.faults.undo()
     after = (m.tendon_stiffness, m.tendon_damping, m.tendon_rgba, m.actuator_ctrllimited, m.actuator_ctrlrange)
     assert all(np.array_equal(a, b) for a, b in zip(before, after))
-    assert sim.hook.active.all() and not sim.escape.on.any() and not sim.attitude_trim.on[0]
+    assert sim.hook.active.all() and not sim.escape.on.any() and not sim.attitude_trim.on[0] and not sim.line_support.on[0]
     assert (sim.allocator, sim.alpha, sim.trajectory) == (allocator, alpha, trajectory)
     assert sim.faults.next_step == 0 and len(sim.faults.events) == 4
 
@@ -341,4 +341,27 @@ def test_thrust_degradation_is_flown_in_a_shipped_scenario():
     assert all(p <= c for p, c in zip(f["peak_tension_settled_N"], f["capacity_N"]))
     assert f["min_separation_after_respacing_m"] >= 26.0
     ts = res.timeseries
-    assert np.all(ts["tension"] >= 0.0)  # a cable never pushes
+    F = ts["cable_force_cmd"]
+    assert np.all(F[..., 2] < 0.0)  # every commanded cable force pulls the payload up (FRD z down)
+    after = ts["t"] > f["t_detected_s"] + 1e-9
+    assert np.linalg.norm(F[after, 0], axis=1).max() <= f["capacity_N"][0] * (1.0 + 1e-6)  # the lowered bound is honoured
+
+
+def test_a_later_fault_continues_the_held_cables_ramp():
+    """A second fault that keeps the same line support (here helicopter 3, the held cable's,
+    degraded 4 s after cable 1 broke) restarts the ramp from the held tension it had then,
+    not from HOLD_START: the held force has no step."""
+    from multilift_mj.control.faulted import held_tension
+
+    one = {**BREAK_1, "faults.1.t_s": 0.0, "sim.duration_s": 4.0, "noise.enabled": False, "wind.turbulence": False}
+    a = Simulation(load_scenario("hover_mc_cable_angle", one), loop="python")
+    a.run()
+    ls_a = a.line_support
+    two = {**one, "faults.2.t_s": 4.0, "faults.2.kind": "thrust_degradation", "faults.2.helicopter": 3, "faults.2.factor": 0.95,
+           "sim.duration_s": 4.1}  # fmt: skip
+    b = Simulation(load_scenario("hover_mc_cable_angle", two), loop="python")
+    b.run()
+    ls_b = b.line_support
+    assert ls_a.on[0] and ls_b.on[0] and ls_b.t0[0] == pytest.approx(4.0, abs=0.021)
+    assert ls_b.tension[0] == pytest.approx(held_tension(ls_a, float(ls_b.t0[0])), rel=1e-12)
+    assert ls_b.tension[0] > ls_a.tension[0] * 1.05  # well into the first ramp, above its start

@@ -255,7 +255,8 @@ def held_tension(ls, t):
 @njit
 def line_allocate(ls, w, forces):
     """The three cables' forces (3, 3) for the wrench w (6,) (`LineSupport`, at its clock;
-    into `forces`, allocator order); whether every tension is within its bounds."""
+    into `forces`, allocator order); whether every tension is within its bounds and every
+    line cable pulls upward on the payload."""
     T = held_tension(ls, ls.clock[0])
     r = np.empty(6)
     for j in range(6):
@@ -271,7 +272,7 @@ def line_allocate(ls, w, forces):
             forces[i, j] = f
             s += f * f
         s = math.sqrt(s)
-        ok = ok and ls.bounds[i, 0] <= s <= ls.bounds[i, 1]
+        ok = ok and ls.bounds[i, 0] <= s <= ls.bounds[i, 1] and forces[i, 2] < 0.0  # a cable pulls up (FRD z down), never pushes
     h = ls.idx[2]
     for j in range(3):
         forces[h, j] = T * ls.u[j]

@@ -31,7 +31,7 @@ from multilift_mj import frames
 from multilift_mj.constants import GRAVITY
 from multilift_mj.control.allocation import CableForceAllocator
 from multilift_mj.control.cone import ConeAllocator
-from multilift_mj.control.faulted import TRIM_RAMP_S, LineSupport, PullFloor, ReducedAllocator, TrimmedTrajectory, level_pulls, line_allocate
+from multilift_mj.control.faulted import TRIM_RAMP_S, LineSupport, PullFloor, ReducedAllocator, TrimmedTrajectory, held_tension, level_pulls, line_allocate
 from multilift_mj.control.formation import cable_geometry
 from multilift_mj.faults import HELI_MAX_THRUST_N, Fault, usable_tension_N
 from multilift_mj.run.assembly import allocator_settings
@@ -57,7 +57,8 @@ TRIM_PULL_N = 2000.0
 #: as a fraction of the weight's share per cable before the fault (W/N), ramped (1 − cos)
 #: from HOLD_START to HOLD_SHARE over HOLD_RAMP_S from detection. Project choices,
 #: measured on fault_cable_break_4heli (2000 kg, 10 m/s turbulent wind; README):
-#: HOLD_SHARE = 0.5 holds 2.45 kN (3.3 kN of tension at 37°), 16 σ above slack for the
+#: HOLD_SHARE = 0.5 holds 2.45 kN of pull along the payload's down axis (3.3 kN of tension
+#: at the trimmed body-frame cable angle, ≈ 41.5°), 16 σ above slack for the
 #: σ = 0.2 kN between measured and commanded tension in that hover, for a trim of 4.5°
 #: (1.0, the pull it had, trimmed 9.6° and swung to 12°, recovering no sooner); it
 #: starts at 0.2 (1 kN: the two line cables swing 1.6 m sideways at detection to balance
@@ -292,6 +293,8 @@ class FaultRunner:
         self.bounds_N = np.full(n, float(sim.sc.control.tension_max_N))
         self.cable_angle_deg = float(sim.sc.cable.angle_deg)
         self.trim_rad = np.zeros(3)
+        #: The cable (0-based, of the whole team) the line-support rule holds, or None.
+        self._held_cable: int | None = None
         self._aero = np.zeros(6)
 
     @property
@@ -384,7 +387,7 @@ class FaultRunner:
         aero = self._aero = self._aero_now()
         alpha_sc = math.radians(float(sim.sc.cable.angle_deg))
         alpha0 = np.asarray(self._sim_saved[1], dtype=float) * np.ones(sim.n)  # the layout's angles (N,)
-        line = self._line_rule(g, alpha0[keep], bounds, settings.tension_min_N, weight, aero, float(base.tension_min_N))
+        line = self._line_rule(keep, g, alpha0[keep], bounds, settings.tension_min_N, weight, aero, float(base.tension_min_N))
         if line is not None:
             self.cable_angle_deg, (line_angles, trim) = float(sim.sc.cable.angle_deg), line
             first, floor, ramp = trim, None, 0.0
@@ -403,7 +406,7 @@ class FaultRunner:
         self._start_trim(first, trim, ramp)
         self._reseed_formation_rates(lambda: ReducedAllocator(make(), np.arange(keep.size), keep.size, floor, held), hover_wrench(weight, first, aero), keep)
 
-    def _line_rule(self, g: np.ndarray, alpha: np.ndarray, bounds: np.ndarray, t_min: float, weight: float, aero: np.ndarray,
+    def _line_rule(self, keep: np.ndarray, g: np.ndarray, alpha: np.ndarray, bounds: np.ndarray, t_min: float, weight: float, aero: np.ndarray,
                    level_min_N: float) -> tuple[np.ndarray, np.ndarray] | None:  # fmt: skip
         """The rule for a support left on a line (`control.faulted.LineSupport`): with three
         cables whose still, level hover leaves one of them below the scenario's lower
@@ -417,18 +420,26 @@ class FaultRunner:
         it would swing the formation by the difference)."""
         sim = self.sim
         ls = sim.line_support
+        now = float(sim.data.time)
+        # a later fault that keeps the same held cable continues from its tension now
+        held_now = held_tension(ls, now) if ls.on[0] else None
         ls.on[0] = False
         if g.shape[0] != 3:
+            self._held_cable = None
             return None
         held = int(np.argmin(level_pulls(g, weight)))
         if level_pulls(g, weight)[held] >= level_min_N:
+            self._held_cable = None
             return None
+        same = held_now is not None and self._held_cable == int(keep[held])
+        self._held_cable = int(keep[held])
         share = weight / sim.n
         lims = np.column_stack([np.full(3, t_min), bounds])
         trim = np.zeros(3)
         for _ in range(HOLD_TRIM_ITERATIONS):  # the angles follow the trim, the held direction the angles
             a = trimmed_cable_angles(g, alpha, trim)
-            ls.set(g, held, a, lims, (HOLD_START * share / math.cos(a[held]), HOLD_SHARE * share / math.cos(a[held])), float(sim.data.time), HOLD_RAMP_S)
+            start = held_now if same else HOLD_START * share / math.cos(a[held])
+            ls.set(g, held, a, lims, (start, HOLD_SHARE * share / math.cos(a[held])), now, HOLD_RAMP_S)
             trim = pendulum_trim(ls, weight, aero)
             if trim is None:
                 ls.on[0] = False

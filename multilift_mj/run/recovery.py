@@ -45,7 +45,8 @@ DESIGN_HANDLES = {
     "a helicopter's thrust (fault_thrust_degradation_6heli, 4.2 s), diverges at 0.85 and 0.8 (the rule's step to 23°)",
     "li2014": "thrust_degradation: recovers at 0.9 of a helicopter's thrust (fault_thrust_degradation_6heli: "
     "stability 0, every tension within capacity also in the transient, peak error 1.15 m and 2.6°); cable_break of a "
-    "corner of four: holds on (cable 3 taut) but does not return within 1 m and 2° (peak error 4.9 m and 14.6°); "
+    "corner of four: does not diverge but does not return within 1 m and 2° (peak error 4.9 m and 14.6°; cable 3 "
+    "goes slack again and again, 9–35 % of each 10 s); "
     "helicopter_loss of a corner of six: diverges (fault_heli_loss_6heli: attitude error above 45° 10 s after the loss)",
 }
 

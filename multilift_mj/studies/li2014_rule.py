@@ -40,6 +40,12 @@ def calm_hover(sc: Scenario, **control: float) -> Scenario:
     return dataclasses.replace(sc, faults=type(sc.faults)()).replace(**over)
 
 
+def _side(d: np.ndarray) -> np.ndarray:
+    """±1 for the helicopters on either side of the mode's axis, 0 for those on it (offsets
+    within 1e-6 of the largest: round-off, e.g. the six-point layout's x = ±4e-14 m)."""
+    return np.where(np.abs(d) > 1e-6 * np.abs(d).max(), np.sign(d), 0.0)
+
+
 def rocking_growth(sc: Scenario, axis: str) -> float:
     """Growth rate (1/s; < 0 decays) of the `axis` ("roll" or "pitch") rocking mode of the
     li2014 hover `sc` (`calm_hover`) after a 1 cm antiphase kick of the helicopters."""
@@ -50,12 +56,12 @@ def rocking_growth(sc: Scenario, axis: str) -> float:
     sim = Simulation(sc)
     q = sim.data.qpos
     col = 0 if axis == "pitch" else 1  # MuJoCo world x north, y west (frames): the lever of the mode
-    side = np.sign(q[sim.heli_q[:, col]] - q[sim.heli_q[:, col]].mean())
+    side = _side(q[sim.heli_q[:, col]] - q[sim.heli_q[:, col]].mean())
     q[sim.heli_q[:, 2]] += KICK_M * side  # MuJoCo z up
     ts = sim.run().timeseries
     t = ts["t"]
-    rel = ts["heli_pos"][0, :, col] - ts["payload_pos"][0, col]
-    w = np.sign(rel) / max(1.0, float(np.abs(np.sign(rel)).sum()))
+    rel = _side(ts["heli_pos"][0, :, col] - ts["payload_pos"][0, col])
+    w = rel / max(1.0, float(np.abs(rel).sum()))
     m = (ts["heli_pos"][:, :, 2] - ts["heli_pos_des"][:, :, 2]) @ w
 
     def rms(a: float) -> float:
