@@ -33,14 +33,24 @@ PHYSICS = (
     "hover equilibrium: 90–300× what the payload PID supplies. Errors stay at centimetres, every run is stable, and "
     "errors *fall* with cable stiffness. This is why it misses the study's losses at high wind and stiffness: the "
     "cables, not the middle layer, hold the load.",
-    "* **li2014**: the formation is built around the *measured* state, so nothing passive holds the payload. The "
-    "helicopters track their references to 1–4 cm, but with k ≈ 9.7 kN/m a centimetre of vertical tracking error is "
-    "~100 N of tension error, with opposite signs on the front and rear pairs. In a steady 10 m/s wind the realised "
-    "horizontal cable force exceeded the commanded one by 140–250 N: as large as the aero drag and as the authority "
-    "of a 0.12 rad/s payload PID at metres of error. With the rule's gains (crossovers 1 and 0.25 rad/s) the payload "
-    "drifts metres and the turbulent cases reach the loss threshold, where the study reports 0.2–1 m. The source "
-    "does not state its gains; a rule with ≥ 30° / 6 dB margins in our linear analysis does not reproduce the "
-    "study's tightness. This is the open point of the reproduction.",
+    "* **li2014**: the formation is built around the *measured* state, so nothing passive holds the payload; the "
+    "rule's gains (helicopter crossover = 4 rad/s filters / 3, payload crossover = that / 1.25) hold it with "
+    "m ω_p² ≈ 537 N/m, and the payload PID's rate term is what damps its roll/pitch rocking on the cables "
+    "(README: the rule). It is stable in every cell of the cable-angle study with 0.3–0.4 m mean position error. "
+    "Two disagreements with the study follow from physics we can state. (1) **33° is not unstable here**, in "
+    "either design: with α < α_g = 35° the cable lines meet 7 cm below the CG, which makes the payload an inverted "
+    "pendulum only against cable directions fixed in the world. li2014's formation rotates with the measured "
+    "attitude, so the lines of action move with the body and the cables' moment about the CG is the allocated "
+    "one (gravity acts at the CG); the anchored formation's passive roll/pitch stiffness (~23 kN·m/rad) is 17× "
+    "the W·0.07 m ≈ 1.4 kN·m/rad the geometry takes away. At α = α_g tension differences make no roll/pitch "
+    "moment and the sign of that coupling flips below it; an allocation that leans on it (a linearised or "
+    "pseudo-inverse null space) becomes singular there — our cone allocator solves the equality exactly and "
+    "does not; that the study's losses at 33° come from its allocation is a hypothesis, not a measurement. "
+    "(2) **Errors grow little with wind here** (0.30 → 0.39 m from 2 to 20 m/s at 37°; published 0.20 → 0.69 m "
+    "from 2 to 12 m/s, losses beyond): the turbulence intensity is the SPEC's fixed W20 = 15 m/s at every "
+    "wind, so only the mean drag and the gusts' frequency grow with V, and the integrator takes the drag; "
+    "the container's aerodynamic coefficients are our engineering estimate (README), and its destabilising "
+    "yaw moment, which grows with V², is likely larger in the measured CONEX data the study used.",
     "",
     f"<!-- {PLACEHOLDER}: cell-by-cell arguments for the table above, checked by runs. -->",
 )
