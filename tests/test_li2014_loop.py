@@ -113,3 +113,11 @@ def test_li2014_flies_the_transports_as_the_study_reports(name, pos_m, att_deg, 
     ok = r.timeseries["alloc_feasible"]
     assert ok.mean() > 0.99
     assert np.abs(angle[ok] - sim.sc.cable.angle_deg).max() < 0.01
+
+
+def test_rocking_growth_of_a_lost_hover_is_infinite():
+    """A kick that loses the payload (the ISO container's roll at the factor-4 separation)
+    reads +inf, not NaN."""
+    from multilift_mj.studies.li2014_rule import calm_hover, rocking_growth
+
+    assert rocking_growth(calm_hover(load_scenario("transport_8heli"), li2014_top_separation=4.0), "roll") == math.inf

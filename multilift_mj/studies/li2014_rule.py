@@ -48,7 +48,8 @@ def _side(d: np.ndarray) -> np.ndarray:
 
 def rocking_growth(sc: Scenario, axis: str) -> float:
     """Growth rate (1/s; < 0 decays) of the `axis` ("roll" or "pitch") rocking mode of the
-    li2014 hover `sc` (`calm_hover`) after a 1 cm antiphase kick of the helicopters."""
+    li2014 hover `sc` (`calm_hover`) after a 1 cm antiphase kick of the helicopters;
+    +inf when the payload is lost before the late window ends."""
     from multilift_mj.run import Simulation
 
     if axis not in ("roll", "pitch"):
@@ -68,7 +69,10 @@ def rocking_growth(sc: Scenario, axis: str) -> float:
         i = (t >= a) & (t < a + WINDOW_S)
         return float(np.sqrt(np.mean(m[i] ** 2))) if i.any() else math.nan
 
-    return math.log(rms(LATE_S) / rms(EARLY_S)) / (LATE_S - EARLY_S)
+    late = rms(LATE_S)
+    if not math.isfinite(late):  # the run stopped (stability check) before the late window: it grew
+        return math.inf
+    return math.log(late / rms(EARLY_S)) / (LATE_S - EARLY_S)
 
 
 def rule_study(out_dir: Path, scenario: str = "transport_4heli") -> dict:
