@@ -330,15 +330,18 @@ def test_a_corner_break_holds_the_third_cable():
 @pytest.mark.skipif(not native.AVAILABLE, reason="numba not available")
 def test_thrust_degradation_is_flown_in_a_shipped_scenario():
     """fault_thrust_degradation_6heli (the whole 520 s transport; compiled loop, ~6 s):
-    helicopter 1 at 0.9 of its thrust from 200 s; the rule takes the six to 27°, they
-    recover within 1 m and 2° and, from 10 s after the fault on, every cable stays within
-    its capacity, helicopter 1's at its lowered bound 0.9·53.4 kN − 26.7 kN."""
+    helicopter 1 at 0.9 of its thrust from 200 s; the rule takes the six to 27° (the
+    formation blended to it over FORMATION_BLEND_S), they stay within 1 m and 2° and every
+    cable within its capacity throughout, helicopter 1's at its lowered bound
+    0.9·53.4 kN − 26.7 kN."""
     res = Simulation(load_scenario("fault_thrust_degradation_6heli")).run()
     (f,) = res.summary["faults"]
     assert res.summary["diverged"] is False and f["recovered"] is True and f["recovery_time_s"] < 10.0
     assert f["cable_angle_deg_after"] == 27.0
     assert f["capacity_N"][0] == pytest.approx(usable_tension_N(0.9, 26703.0))
     assert all(p <= c for p, c in zip(f["peak_tension_settled_N"], f["capacity_N"]))
+    assert f["transient_within_capacity"] is True  # the formation blends to the new angle: no overshoot
+    assert res.summary["stability_code"] == 0.0 and f["peak_pos_err_m"] < 1.0 and f["peak_att_err_deg"] < 2.0
     assert f["min_separation_after_respacing_m"] >= 26.0
     ts = res.timeseries
     F = ts["cable_force_cmd"]
@@ -365,3 +368,72 @@ def test_a_later_fault_continues_the_held_cables_ramp():
     assert ls_a.on[0] and ls_b.on[0] and ls_b.t0[0] == pytest.approx(4.0, abs=0.021)
     assert ls_b.tension[0] == pytest.approx(held_tension(ls_a, float(ls_b.t0[0])), rel=1e-12)
     assert ls_b.tension[0] > ls_a.tension[0] * 1.05  # well into the first ramp, above its start
+
+
+# --- the formation's blend to a re-spaced team ---------------------------------------------------
+
+
+def test_formation_blend_starts_at_the_old_references_and_ends_at_the_new():
+    """`escape_references` with a blend requested: at its start the references are the old
+    formation's (last step's) exactly, carried on at their velocity; after
+    FORMATION_BLEND_S the new ones, untouched; in between the velocity is the derivative
+    of the position (central difference) and rows of a helicopter that left are its own."""
+    from multilift_mj.control.faulted import FORMATION_BLEND_S, EscapeState, escape_references
+
+    n, dt = 3, 0.02
+    es = EscapeState.none(n)
+    rng = np.random.default_rng(3)
+    old_p, old_v = rng.normal(0, 10, (n, 3)), rng.normal(0, 2, (n, 3))
+    z = np.zeros(3)
+    escape_references(es, 9.98, z, z, z, old_p.copy(), old_v.copy(), np.zeros((n, 3)))  # the step before: remembered
+    new_p0, new_v = rng.normal(0, 10, (n, 3)), rng.normal(0, 2, (n, 3))
+
+    def refs(t):
+        p, v, a = new_p0 + new_v * (t - 10.0), new_v.copy(), np.zeros((n, 3))
+        escape_references(es, t, z, z, z, p, v, a)
+        return p, v, a
+
+    es.blend[0] = True
+    p, v, _ = refs(10.0)
+    np.testing.assert_allclose(p, old_p, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(v, old_v, rtol=0, atol=1e-12)
+    t = 10.0 + 0.37 * FORMATION_BLEND_S
+    (pm, _, _), (p, v, a), (pp, _, _) = refs(t - 1e-4), refs(t), refs(t + 1e-4)
+    np.testing.assert_allclose(v, (pp - pm) / 2e-4, rtol=1e-6, atol=1e-6)
+    p, v, _ = refs(10.0 + FORMATION_BLEND_S + dt)
+    np.testing.assert_array_equal(p, new_p0 + new_v * (FORMATION_BLEND_S + dt))
+    np.testing.assert_array_equal(v, new_v)
+    assert not es.blend.any()
+
+
+@pytest.mark.skipif(not native.AVAILABLE, reason="numba not available")
+def test_compiled_and_python_loops_agree_on_a_blended_helicopter_loss():
+    from tests.test_compiled_loop import assert_same_run
+
+    over = {"faults.1.t_s": 1.0, "faults.1.kind": "helicopter_loss", "faults.1.helicopter": 3, "sim.duration_s": 3.0}
+    a = Simulation(load_scenario("transport_6heli", over), loop="compiled").run()
+    b = Simulation(load_scenario("transport_6heli", over), loop="python").run()
+    assert_same_run(a, b)
+    (fa,), (fb,) = a.summary["faults"], b.summary["faults"]
+    assert fa.keys() == fb.keys()
+    for k in fa:  # to round-off, as the loops' time series
+        x, y = fa[k], fb[k]
+        if isinstance(x, list):
+            assert [v is None for v in x] == [v is None for v in y], k
+            x, y = [v for v in x if v is not None], [v for v in y if v is not None]
+        assert x == (pytest.approx(y, rel=1e-12, abs=1e-9) if isinstance(x, (float, list)) else y), k
+
+
+@pytest.mark.skipif(not native.AVAILABLE, reason="numba not available")
+def test_helicopter_loss_is_flown_in_a_shipped_scenario():
+    """fault_heli_loss_6heli (the whole 520 s transport; compiled loop, ~3 s): with the
+    formation blended to the re-spaced team no cable goes slack (stability 0), the five
+    are back within 1 m and 2° within 3 s, every cable is within capacity from 10 s after
+    the loss, the three away from the lost corner also in the transient, and the team
+    keeps ≥ 26 m apart (README: cables 4 and 5 overshoot to ~39 kN, and why)."""
+    res = Simulation(load_scenario("fault_heli_loss_6heli")).run()
+    (f,) = res.summary["faults"]
+    assert res.summary["stability_code"] == 0.0 and f["recovered"] is True and f["recovery_time_s"] < 3.0
+    assert all(p is None or p <= c for p, c in zip(f["peak_tension_settled_N"], f["capacity_N"]))
+    assert all(f["peak_tension_N"][i] <= f["capacity_N"][i] for i in (0, 1, 5))
+    assert f["min_separation_after_respacing_m"] >= 26.0

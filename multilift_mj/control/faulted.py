@@ -32,6 +32,15 @@ from multilift_mj.jit import njit
 ESCAPE_OUT_M = 40.0
 ESCAPE_UP_M = 30.0
 ESCAPE_RAMP_S = 20.0
+#: When a fault re-spaces the formation (a cable left, or a bound lowered: the rule's new
+#: angle, trim and azimuths), the helicopters' references move from the old formation
+#: (carried on at its velocity) to the new one along a (1 − cos) blend of this length, s,
+#: instead of a step. Measured (README): on fault_heli_loss_6heli a step jumps the
+#: references 8–14 m and puts every cable at ~40 kN 0.1 s after the loss, one going slack;
+#: 4–8 s keep every cable taut, 2 s whips them and loses the run; 4 s is the shortest that
+#: holds (back within 1 m / 2° soonest, 2.5 s), and takes fault_thrust_degradation_6heli's
+#: 37° → 27° without any overshoot. Not used by the line-support rule (its formation stays).
+FORMATION_BLEND_S = 4.0
 #: Time over which the payload's attitude trim after a fault is brought in, s (project
 #: choice: slow against the payload's swing about its support line, ~3.6 rad/s on the
 #: 2000 kg hover, which a step of the trim excites; 0 = a step).
@@ -291,7 +300,8 @@ def scatter_forces(sub, idx, forces):
 
 
 class EscapeState(NamedTuple):
-    """Helicopters that left the formation and where they go (module docstring)."""
+    """Helicopters that left the formation and where they go (module docstring), and the
+    blend of the others' references to a re-spaced formation (`FORMATION_BLEND_S`)."""
 
     on: np.ndarray  # (N,) bool
     start_pos: np.ndarray  # (N, 3) NED, m: where it was when it left
@@ -299,10 +309,19 @@ class EscapeState(NamedTuple):
     offset: np.ndarray  # (N, 3) NED, m: outwards and up
     t0: np.ndarray  # (N,) s
     ramp_s: float
+    last_p: np.ndarray  # (N, 3) NED: the references of the previous control step
+    last_v: np.ndarray  # (N, 3)
+    blend: np.ndarray  # (2,) bool: [requested (starts at the next call), running]
+    blend_p0: np.ndarray  # (N, 3) NED: the old formation's references when the blend started
+    blend_v0: np.ndarray  # (N, 3) NED: … and their velocities
+    blend_t0: np.ndarray  # (1,) s
+    blend_s: float
 
     @staticmethod
     def none(n: int) -> "EscapeState":
-        return EscapeState(np.zeros(n, dtype=np.bool_), np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3)), np.zeros(n), ESCAPE_RAMP_S)
+        z = lambda: np.zeros((n, 3))  # noqa: E731
+        return EscapeState(np.zeros(n, dtype=np.bool_), z(), z(), z(), np.zeros(n), ESCAPE_RAMP_S, z(), z(), np.zeros(2, dtype=np.bool_),
+                           z(), z(), np.zeros(1), FORMATION_BLEND_S)  # fmt: skip
 
     def start(self, i: int, t: float, heli_pos: np.ndarray, payload_pos: np.ndarray, des_pos: np.ndarray) -> None:
         """Helicopter i (0-based) leaves at time t from heli_pos (3,) NED."""
@@ -318,7 +337,8 @@ class EscapeState(NamedTuple):
 
 @njit
 def escape_references(es, t, des_pos, des_vel, des_acc, ref_p, ref_v, ref_a):
-    """Replace the reference rows (N, 3) NED of the helicopters that left (in place)."""
+    """Replace the reference rows (N, 3) NED of the helicopters that left, and blend the
+    others' from the old formation while `es.blend` runs (in place); remember them."""
     for i in range(es.on.shape[0]):
         if not es.on[i]:
             continue
@@ -331,6 +351,32 @@ def escape_references(es, t, des_pos, des_vel, des_acc, ref_p, ref_v, ref_a):
             ref_p[i, j] = es.start_pos[i, j] + des_pos[j] - es.start_des[i, j] + s * es.offset[i, j]
             ref_v[i, j] = des_vel[j] + sd * es.offset[i, j]
             ref_a[i, j] = des_acc[j] + sdd * es.offset[i, j]
+    if es.blend[0]:  # requested at this step boundary: the old formation is last step's
+        es.blend[0] = False
+        es.blend[1] = True
+        es.blend_t0[0] = t
+        es.blend_p0[:] = es.last_p
+        es.blend_v0[:] = es.last_v
+    if es.blend[1]:
+        tau = t - es.blend_t0[0]
+        if tau >= es.blend_s:
+            es.blend[1] = False
+        else:
+            w = math.pi / es.blend_s
+            s = 0.5 * (1.0 + math.cos(w * tau))  # weight of the old formation: 1 → 0
+            sd = -0.5 * w * math.sin(w * tau)
+            sdd = -0.5 * w * w * math.cos(w * tau)
+            for i in range(es.on.shape[0]):
+                if es.on[i]:
+                    continue
+                for j in range(3):
+                    off = es.blend_p0[i, j] + es.blend_v0[i, j] * tau - ref_p[i, j]
+                    offv = es.blend_v0[i, j] - ref_v[i, j]
+                    ref_a[i, j] = (1.0 - s) * ref_a[i, j] + sdd * off + 2.0 * sd * offv
+                    ref_v[i, j] += s * offv + sd * off
+                    ref_p[i, j] += s * off
+    es.last_p[:] = ref_p
+    es.last_v[:] = ref_v
 
 
 class TrimState(NamedTuple):

@@ -15,7 +15,9 @@ both loops apply it at the same step (the compiled loop returns `CODE_EVENT` the
   (`control.faulted.ReducedAllocator`), with each one's tension bound (a degraded
   helicopter's: `faults.usable_tension_N`), separation rows over the remaining pairs (the
   formation re-spaces), and the commanded cable angle set by `post_fault_cable_angle`; a
-  helicopter whose cable broke starts to peel away.
+  helicopter whose cable broke starts to peel away; the remaining helicopters' references
+  blend from the old formation to the new over `control.faulted.FORMATION_BLEND_S`
+  (except under the line-support rule, whose formation stays in place).
 """
 
 from __future__ import annotations
@@ -320,6 +322,7 @@ class FaultRunner:
         self._model_saved.clear()
         sim.hook.active[:] = True
         sim.escape.on[:] = False
+        sim.escape.blend[:] = False
         sim.attitude_trim.on[0] = False
         sim.line_support.on[0] = False
         sim.allocator, sim.alpha, sim.trajectory = self._sim_saved
@@ -367,6 +370,8 @@ class FaultRunner:
         else:
             self.bounds_N[i] = min(self.bounds_N[i], usable_tension_N(f.factor, sim.sc.control.tension_max_N))
         self._reallocate()
+        if not sim.line_support.on[0]:  # the formation re-spaces (angle, trim, azimuths): blend to it
+            sim.escape.blend[0] = True
 
     def _reallocate(self) -> None:
         """The allocator over the cables in service, the cable angle by the rule."""
