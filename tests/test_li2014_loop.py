@@ -121,3 +121,21 @@ def test_rocking_growth_of_a_lost_hover_is_infinite():
     from multilift_mj.studies.li2014_rule import calm_hover, rocking_growth
 
     assert rocking_growth(calm_hover(load_scenario("transport_8heli"), li2014_top_separation=4.0), "roll") == math.inf
+
+
+@pytest.mark.parametrize(
+    "args, words",
+    [
+        (["run", "hover_mc_cable_angle", "--set", "control.li2014_top_separation=0"], "control.li2014_top_separation"),
+        (["run", "hover_mc_cable_angle", "--set", "control.li2014_bottom_separation=abc"], "control.li2014_bottom_separation"),
+        (["analyze", "li2014-rule", "--scenario", "nonesuch"], "nonesuch"),
+    ],
+)
+def test_bad_rule_input_exits_2_with_one_line_and_writes_nothing(tmp_path, capsys, args, words):
+    from multilift_mj.cli import main
+
+    out = tmp_path / "o"
+    assert main([*args, "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and words in err
+    assert not out.exists()
