@@ -538,7 +538,7 @@ def validate(sc: Scenario) -> None:
         _check((key.count(".") == 1 or key.startswith("faults.")) and key.split(".")[0] in (*_SECTIONS, "faults") and key.split(".")[0] != "sweep", w, f"sweep.grid.{key}", values, "must name a scenario key like 'wind.speed_mps'")
         _check(isinstance(values, list) and len(values) > 0, w, f"sweep.grid.{key}", values, "must be a non-empty list")
         for v in values:  # each value must be valid for that key
-            apply_overrides(dataclasses.replace(sc, sweep=SweepConfig()), {key: v})
+            apply_overrides(dataclasses.replace(sc, sweep=SweepConfig()), {key: v}, where="[sweep] grid")
 
 
 def resolve_path(name: str | Path) -> Path:

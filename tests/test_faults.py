@@ -58,6 +58,16 @@ def test_bad_fault_is_one_line_naming_the_key(extra, key):
     assert key in str(e.value) and "\n" not in str(e.value)
 
 
+def test_a_shipped_sweep_grid_point_outside_a_shortened_run_is_named_as_the_grid():
+    """Shortening fault_heli_loss_6heli below its [sweep] grid's last fault time (300 s) is
+    an error about the grid, labelled as the grid (not as a --set the user never gave)."""
+    with pytest.raises(ConfigError) as e:
+        load_scenario("fault_heli_loss_6heli", {"sim.duration_s": 203.0})
+    msg = str(e.value)
+    assert "([sweep] grid faults.1.t_s=300.0)" in msg and "--set faults" not in msg and "\n" not in msg
+    assert load_scenario("fault_heli_loss_6heli", {"sim.duration_s": 301.0}).sim.duration_s == 301.0
+
+
 def test_degradation_factor_must_leave_thrust_beyond_own_weight():
     with pytest.raises(ConfigError, match="factor"):
         load_scenario("hover_mc_cable_angle", {"faults.1.t_s": 5.0, "faults.1.kind": "thrust_degradation", "faults.1.helicopter": 1, "faults.1.factor": 0.45})

@@ -1,5 +1,6 @@
 """Large teams on the study's 50 m cables (issue 22, "Done when"): the layouts keep the
-helicopters 26 m apart and the anchored design holds them stable, within capacity.
+helicopters 26 m apart and the anchored design holds them stable, within capacity (the
+li2014 design too on the transport).
 The hovers take a few seconds each and run by default; the full transport is slow-marked."""
 
 from __future__ import annotations
@@ -42,5 +43,16 @@ def test_transport_8heli_is_stable_within_capacity_and_26m_apart():
     sim, s = _fly("transport_8heli")
     assert sim.layout.kind == "two_rings" and s["sim_time_s"] == pytest.approx(520.5)
     assert s["stability_code"] == 0.0 and s["max_pos_err_m"] < 0.5 and s["max_att_err_deg"] < 2.0
+    assert not s["capacity_exceeded"] and s["max_tension_N"] < CABLE_TENSION_MAX_N and s["min_tension_N"] > 1000.0
+    assert s["min_separation_m"] >= MIN_SEPARATION_M
+
+
+@pytest.mark.slow
+def test_transport_8heli_li2014_is_stable_within_capacity_and_26m_apart():
+    """The study's design on the same transport (its seed; README: the other seeds peak
+    0.2–5 % over capacity): the equal-tension cost keeps the rings at one hover tension."""
+    sim, s = _fly("transport_8heli", **{"control.design": "li2014"})
+    assert sim.li2014 and sim.layout.kind == "two_rings" and s["sim_time_s"] == pytest.approx(520.5)
+    assert s["stability_code"] == 0.0 and s["max_pos_err_m"] < 1.0 and s["max_att_err_deg"] < 5.0
     assert not s["capacity_exceeded"] and s["max_tension_N"] < CABLE_TENSION_MAX_N and s["min_tension_N"] > 1000.0
     assert s["min_separation_m"] >= MIN_SEPARATION_M

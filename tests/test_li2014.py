@@ -309,13 +309,15 @@ def _cable_angles(F: np.ndarray) -> np.ndarray:
 
 
 def _optimal_tensions(g: np.ndarray, w: np.ndarray, alpha: np.ndarray) -> np.ndarray:
-    """T*: least-norm solution of the three wrench equations that involve tensions alone on
-    the cones (equal g_z; see `control.cone`)."""
+    """T*: the solution of the three wrench equations that involve tensions alone on the
+    cones (equal g_z; see `control.cone`) least in Σ c_i T_i² / max c (c = cos α; the plain
+    least-norm solution at a common angle)."""
     c = np.cos(alpha)
     A = np.vstack([c, g[:, 1] * c, g[:, 0] * c])
     gz = g[0, 2]
     b = np.array([-w[2], -(w[3] + gz * w[1]), w[4] - gz * w[0]])
-    return np.linalg.lstsq(A, b, rcond=None)[0]
+    winv = c.max() / c
+    return winv * (A.T @ np.linalg.solve((A * winv) @ A.T, b))
 
 
 def _min_separation(g: np.ndarray, F: np.ndarray, s: AllocatorSettings) -> float:
@@ -358,12 +360,46 @@ def test_cone_tensions_are_the_closed_form_optimum(n: int) -> None:
         assert (r.tensions @ r.tensions - t_star @ t_star) / (t_star @ t_star) < 1e-7
 
 
+def test_cone_per_cable_angles_carry_equal_tensions_in_hover() -> None:
+    """Two rings at their own angles (transport_8heli's layout): the cost weights each
+    cable's T² by cos α_i / max cos α, so a level hover loads every cable with the same
+    tension W / Σ cos α_i, where plain Σ T² (T ∝ cos α) would load the steep ring
+    cos 25.75° / cos 48.25° = 1.35 × the flat one; along a gusty run the tensions are the
+    weighted closed form (`_optimal_tensions`)."""
+    from multilift_mj.config import load_scenario
+
+    sc = load_scenario("transport_8heli", {"control.design": "li2014"})
+    lay = sc.formation_layout()
+    g, alpha = lay.attachments, lay.angles_rad
+    assert np.ptp(np.degrees(alpha)) > 20.0  # two rings
+    mg = sc.payload.mass_kg * GRAVITY
+    alloc = ConeAllocator(g, AllocatorSettings(enforce_separation=False))
+    r = alloc.allocate(np.array([0.0, 0.0, -mg, 0.0, 0.0, 0.0]), alpha)
+    assert r.feasible
+    equal = mg / np.cos(alpha).sum()
+    assert np.allclose(r.tensions, equal, rtol=1e-6)
+    c = np.cos(alpha)
+    plain_peak = (c * mg / (c @ c)).max()  # least-norm T of Σ c_i T_i = W alone
+    assert plain_peak > 1.12 * equal  # 21.1 kN against 18.8 kN
+    wt = c / c.max()
+    for w in _wrench_run(sc.payload.mass_kg, 100, np.random.default_rng(8)):
+        r = alloc.allocate(w, alpha)
+        assert r.feasible
+        t_star = _optimal_tensions(g, w, alpha)
+        # the selection term (ε = 0.1) trades tension for azimuth in proportion to ε, cost
+        # in ε² (measured 1.1e-3 / 3.8e-7 here, 1.1e-4 / 3.9e-9 at ε = 0.01)
+        assert np.abs(r.tensions - t_star).max() < 2e-3 * t_star.max()
+        assert (wt @ r.tensions**2 - wt @ t_star**2) / (wt @ t_star**2) < 1e-6
+
+
 def _brute_force(g, w, alpha, t_min, t_max, eps, b0, starts=24, seed=0):
-    """Multi-start SLSQP over (T_i, β_i), F_i = T_i (sα cβ, sα sβ, −cα): min Σ T² (1 + eps sα²|ĥ − b|²)
-    subject to G F = w (to 1e-10 relative) and T in bounds; the best feasible answer."""
+    """Multi-start SLSQP over (T_i, β_i), F_i = T_i (sα cβ, sα sβ, −cα): min Σ w T² (1 + eps sα²|ĥ − b|²),
+    w_i = cos α_i / max cos α (the equal-tension weights), subject to G F = w (to 1e-10
+    relative) and T in bounds; the best feasible answer."""
     n = g.shape[0]
     G = geometry_matrix(g)
     sa, ca = np.sin(alpha), np.cos(alpha)
+    wt = ca / ca.max()
     scale_w = np.abs(w).max()
     t0 = -w[2] / (n * ca.mean())
 
@@ -374,13 +410,13 @@ def _brute_force(g, w, alpha, t_min, t_max, eps, b0, starts=24, seed=0):
     def cost(x):
         T, b = x[:n], x[n:]
         dev = (np.cos(b) - b0[:, 0]) ** 2 + (np.sin(b) - b0[:, 1]) ** 2
-        return float(np.sum(T**2 * (1 + eps * sa**2 * dev))) / t0**2
+        return float(np.sum(wt * T**2 * (1 + eps * sa**2 * dev))) / t0**2
 
     def cost_grad(x):
         T, b = x[:n], x[n:]
         dev = (np.cos(b) - b0[:, 0]) ** 2 + (np.sin(b) - b0[:, 1]) ** 2
         ddev = 2 * (np.cos(b) - b0[:, 0]) * -np.sin(b) + 2 * (np.sin(b) - b0[:, 1]) * np.cos(b)
-        return np.concatenate([2 * T * (1 + eps * sa**2 * dev), T**2 * eps * sa**2 * ddev]) / t0**2
+        return np.concatenate([2 * wt * T * (1 + eps * sa**2 * dev), wt * T**2 * eps * sa**2 * ddev]) / t0**2
 
     def jac(x):
         T, b = x[:n], x[n:]
@@ -424,9 +460,10 @@ def test_cone_allocation_matches_a_brute_force_optimum(n, alpha_deg, t_max) -> N
     F_bf, _ = _brute_force(g, w, alpha, s.tension_min_N, s.tension_max_N, eps, b0)
     # the same optimum of the allocator's cost (unique thanks to the selection term)
     assert np.allclose(r.forces_body, F_bf, rtol=0, atol=1e-4 * mg)
-    # and the total cable force is the brute-force minimum of eq 5.22 alone
+    # and the (weighted) total cable force is the brute-force minimum of eq 5.22 alone
     _, cost0 = _brute_force(g, w, alpha, s.tension_min_N, s.tension_max_N, 0.0, b0, seed=1)
-    assert (r.tensions @ r.tensions - cost0) / cost0 < 1e-7
+    wt = np.cos(alpha) / np.cos(alpha).max()
+    assert (wt @ r.tensions**2 - cost0) / cost0 < 1e-7
     if t_max is not None:
         assert r.tensions.max() == pytest.approx(t_max, rel=1e-6)  # the bound binds
 

@@ -3,7 +3,7 @@
 The study's allocation (Li 2014, eqs 3.20–3.28, 5.22–5.23): least-norm solution plus a
 null-space correction, F = F_LN + Ñ f (so G F = w to round-off whatever f is), with
 
-    minimise   Σ_i |F_i|²  (total cable force, 5.22; = Σ T_i² on the cones)
+    minimise   Σ_i w_i |F_i|²  (total cable force, 5.22; = Σ w_i T_i² on the cones)
     subject to (−ẑ)·F_i/|F_i| = cos α_i           for every cable     (5.23, hard)
                T_min ≤ |F_i| ≤ T_max                                  (3.28)
                |r_i − r_j| ≥ d_min for every pair                      (3.26–3.27)
@@ -11,6 +11,14 @@ null-space correction, F = F_LN + Ñ f (so G F = w to round-off whatever f is), 
 Body frame FRD, F_i the force of cable i on the payload (F_iz < 0), r_i the helicopter
 position predicted from F (SPEC §3.3). T_min > 0 (`AllocatorSettings.tension_min_N`) keeps
 the cables taut and selects the lower nappe of the cone.
+
+The weights w_i = cos α_i / max_j cos α_j are 1 at the study's common cone angle (its cost
+exactly, bit for bit). With per-cable angles (the two-ring layouts of large teams, issue
+22) our rule: *equal tension*. Unweighted, Σ T² subject to Σ cos α_i T_i = W gives
+T_i ∝ cos α_i, so the steep ring carries the most tension, e.g. transport_8heli's rings at
+25.75° / 48.25°: 21.1 / 15.6 kN in hover, peaking at 28.3 kN (106 % of the hook capacity) in
+its noisy transport. Capacity is a tension, so the cost weights each cable by cos α_i and
+the level hover loads every cable with W / Σ cos α_j (18.8 kN; the transport's peak 26.0 kN).
 
 What the optimum looks like (and why a selection term is needed)
 ----------------------------------------------------------------
@@ -20,8 +28,8 @@ pitch moments *corrected by the horizontal force*, are linear in the tensions al
 
     Σ c_i T_i = −w_z,   Σ g_yi c_i T_i = −(M_x + g_z F_y),   Σ g_xi c_i T_i = M_y − g_z F_x,
 
-c_i = cos α_i. Every cone-feasible F satisfies these three equations, so Σ T_i² is at least
-|T*|², T* their least-norm solution, and it is attained whenever the azimuths can make the
+c_i = cos α_i. Every cone-feasible F satisfies these three equations, so Σ w_i T_i² is at
+least its value at T*, their solution least in that norm, and it is attained whenever the azimuths can make the
 other three components (F_x, F_y, M_z) with the tensions T*: N azimuths, 3 equations. The
 minimum of 5.22 is therefore an (N − 3)-dimensional family of force sets with the same
 tensions T* (one curve for N = 4) — the horizontal force and the yaw moment cost no

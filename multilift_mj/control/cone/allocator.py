@@ -53,8 +53,9 @@ class ConeSettings:
     - ``azimuth_weight = 0.1``: ε of the selection term (module docstring). Where the radial
       member is not on the optimal family the term trades a little tension for azimuth, in
       proportion to ε²: at one cone angle for all cables Σ T² exceeds the 5.22 optimum by
-      ~1e-9 relative; with per-cable angles 35–39° by 4e-9 (tensions within 0.4 N of T*),
-      spread over 30–45° by up to 6e-7 (5 N). Larger ε conditions the Newton system better
+      ~1e-9 relative; with per-cable angles (weighted cost) 35–39° by 4e-9, on
+      transport_8heli's rings 25.75° / 48.25° by 3.8e-7 (tensions within 1.1e-3 of T*, the
+      shift linear in ε). Larger ε conditions the Newton system better
       along the family (ε = 1: 2.1 iterations a call instead of 2.6, but 100× the excess).
     - ``angle_tol_rad = 1e-9``: every cable within 1e-9 rad (5.7e-8°) of its cone.
     - ``step_tol = 1e-6`` (units of T_max, 0.027 N): the last Newton step; what is left of

@@ -85,7 +85,7 @@ class ConeState(NamedTuple):
     alpha: np.ndarray  # (N,) cone angles the per-angle data below belong to
     ca: np.ndarray
     sa: np.ndarray
-    pblk: np.ndarray  # (N, 3, 3) cost blocks I + ε MᵢᵀMᵢ
+    pblk: np.ndarray  # (N, 3, 3) cost blocks wᵢ (I + ε MᵢᵀMᵢ), wᵢ = cos αᵢ / max cos α
     h0: np.ndarray  # (nf, nf) Σ Ñᵢᵀ pblkᵢ Ñᵢ
     f: np.ndarray  # (nf,) the previous answer's null-space coordinates
     mu: np.ndarray  # (N,) its cone multipliers
@@ -121,19 +121,24 @@ def _set_angles(st, alpha):
     n = alpha.shape[0]
     null = st.null
     nf = null.shape[1]
+    c_max = 0.0
     for i in range(n):
         a = alpha[i]
         st.alpha[i] = a
         st.ca[i] = math.cos(a)
         st.sa[i] = math.sin(a)
-        t = math.tan(a)
+        c_max = max(c_max, st.ca[i])
+    for i in range(n):
+        t = math.tan(st.alpha[i])
         bx, by = st.dirs0[i, 0], st.dirs0[i, 1]
-        # M = [[1, 0, t bx], [0, 1, t by]]; pblk = I + ε MᵀM
+        # equal-tension weight cos α_i / max cos α (exactly 1 at a common angle; package docstring)
+        wt = st.ca[i] / c_max if c_max > 0.0 else 1.0
+        # M = [[1, 0, t bx], [0, 1, t by]]; pblk = w (I + ε MᵀM)
         m0 = (1.0, 0.0, t * bx)
         m1 = (0.0, 1.0, t * by)
         for r in range(3):
             for c in range(3):
-                st.pblk[i, r, c] = (1.0 if r == c else 0.0) + st.eps * (m0[r] * m0[c] + m1[r] * m1[c])
+                st.pblk[i, r, c] = wt * ((1.0 if r == c else 0.0) + st.eps * (m0[r] * m0[c] + m1[r] * m1[c]))
     for a in range(nf):
         for b in range(nf):
             st.h0[a, b] = 0.0
@@ -237,7 +242,7 @@ def _linearise(st, nws):
             for c in range(nf):
                 wk.grad[c] += null[3 * i + r, c] * pf
     if not cholesky(H, wk.Lc):
-        # Gauss–Newton: drop the constraint curvature (h0 ≥ I: positive definite).
+        # Gauss–Newton: drop the constraint curvature (h0 ≥ min wᵢ I: positive definite).
         for a in range(nf):
             for b in range(nf):
                 t = st.h0[a, b]
