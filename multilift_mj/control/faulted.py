@@ -23,6 +23,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from multilift_mj.control.speed_hold import WarpState, warp_desired, warp_time
 from multilift_mj.jit import njit
 
 #: Where a helicopter that lost its cable goes, relative to where it was — project
@@ -419,17 +420,22 @@ def trim_desired(des, ts, t):
 
 
 class TrimmedTrajectory:
-    """`base` with the attitude trim of `trim` (a TrimState, read at every sample) added
-    to its desired attitude. `kind` and `params` are the base's (the compiled loop
-    samples those and adds the trim with `trim_desired`)."""
+    """`base` after a fault: its time warped by `warp` (a `speed_hold.WarpState`: the
+    speed rule) and the attitude trim of `trim` (a TrimState) added to its desired
+    attitude, both read at every sample. `kind` and `params` are the base's (the compiled
+    loop samples those at the warped time and applies `warp_desired` and `trim_desired`)."""
 
-    def __init__(self, base, trim: TrimState) -> None:
+    def __init__(self, base, trim: TrimState, warp: WarpState | None = None) -> None:
         self.base, self.trim = base, trim
+        self.warp = WarpState.none() if warp is None else warp
         self.kind, self.params, self.duration = base.kind, base.params, base.duration
 
     def sample(self, t: float):
-        des = self.base.sample(t)
+        tau, sig, sigd = warp_time(self.warp, float(t))
+        des = self.base.sample(tau)
         rows = np.array([des.pos, des.vel, des.acc, des.euler, des.euler_rate, des.euler_acc])
+        warp_desired(rows, sig, sigd)
         trim_desired(rows, self.trim, float(t))
+        des.vel, des.acc = rows[1].copy(), rows[2].copy()
         des.euler, des.euler_rate, des.euler_acc = rows[3].copy(), rows[4].copy(), rows[5].copy()
         return des

@@ -40,6 +40,7 @@ from multilift_mj import frames
 from multilift_mj.control import allocation as al
 from multilift_mj.control.cone import ConeAllocator, cone_allocate
 from multilift_mj.control.faulted import escape_references, line_allocate, scatter_forces, trim_desired
+from multilift_mj.control.speed_hold import warp_desired, warp_time
 from multilift_mj.control.filters import update_state
 from multilift_mj.control.formation import cable_geometry
 from multilift_mj.control.helicopter import invert_commands, lead_terms
@@ -147,6 +148,7 @@ class LoopParts(NamedTuple):
     escape: object  # control.faulted.EscapeState
     trim: object  # control.faulted.TrimState: the desired attitude's trim (off unless a fault needs one)
     line: object  # control.faulted.LineSupport: a support left on a line (off unless a fault needs one)
+    warp: object  # control.speed_hold.WarpState: the speed rule's time warp (off unless a fault started one)
 
 
 class Scratch(NamedTuple):
@@ -231,8 +233,10 @@ def _run_steps(p, scr, istate):  # pragma: no cover - compiled
         hook_kernel(hk)
         tension = hk.out_tension.copy()
         frames.ned_to_mj_into(hk.out_dir, dir_ned)
-        sample_into(p.trajectory_kind, p.trajectory_params, t, des)
-        trim_desired(des, p.trim, t)  # = TrimmedTrajectory.sample
+        tau, sig, sigd = warp_time(p.warp, t)  # = TrimmedTrajectory.sample
+        sample_into(p.trajectory_kind, p.trajectory_params, tau, des)
+        warp_desired(des, sig, sigd)
+        trim_desired(des, p.trim, t)
         # ---- Simulation.check ----
         status = st.check_state(mj.qpos, mj.qvel, mj.warning, des[0], des[3], pos, euler, s.max_pos_err_m, s.max_att_err_deg)
         if status:
@@ -338,7 +342,7 @@ def loop_parts(sim: "Simulation", rec: "Recorder") -> LoopParts:
                      sim.payload_ctrl.kernel_state(), (not sim.li2014) and np.array_equal(soft.cable_angle_rad, np.asarray(sim.alpha)[alloc_idx]), soft.kernel_state(),
                      rcg, sim.inversion.kernel_state(with_lead=not sim.li2014), sim.cmd_noise.kernel_state(), rec.kernel_state(),
                      sim.li2014, cone, np.array(sim.alpha, dtype=float)[alloc_idx], sim.li_formation.kernel_state(),
-                     sim.incremental.kernel_state(), alloc_idx, sim.escape, sim.attitude_trim, sim.line_support)  # fmt: skip
+                     sim.incremental.kernel_state(), alloc_idx, sim.escape, sim.attitude_trim, sim.line_support, sim.time_warp)  # fmt: skip
 
 
 _PLACEHOLDER_CONES: dict = {}

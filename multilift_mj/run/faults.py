@@ -35,6 +35,8 @@ from multilift_mj.control.allocation import CableForceAllocator
 from multilift_mj.control.cone import ConeAllocator
 from multilift_mj.control.faulted import TRIM_RAMP_S, LineSupport, PullFloor, ReducedAllocator, TrimmedTrajectory, held_tension, level_pulls, line_allocate
 from multilift_mj.control.formation import cable_geometry
+from multilift_mj.control.speed_hold import WarpState, plan_time_warp, warp_time
+from multilift_mj.control.trajectory import KIND_HOVER, sample_into
 from multilift_mj.faults import HELI_MAX_THRUST_N, Fault, usable_tension_N
 from multilift_mj.run.assembly import allocator_settings
 
@@ -91,6 +93,9 @@ class FaultRecord:
     fault: Fault
     t_applied: float = math.nan
     t_detected: float = math.nan
+    #: The lag of the reference behind the scenario's schedule once back on its speed, as
+    #: the speed rule planned it at this detection (`control.speed_hold`), s.
+    schedule_delay_s: float = 0.0
 
 
 @dataclass(order=True)
@@ -324,6 +329,7 @@ class FaultRunner:
         sim.escape.on[:] = False
         sim.escape.blend[:] = False
         sim.attitude_trim.on[0] = False
+        sim.time_warp = WarpState.none()
         sim.line_support.on[0] = False
         sim.allocator, sim.alpha, sim.trajectory = self._sim_saved
         self._plan()
@@ -372,6 +378,22 @@ class FaultRunner:
         self._reallocate()
         if not sim.line_support.on[0]:  # the formation re-spaces (angle, trim, azimuths): blend to it
             sim.escape.blend[0] = True
+        self._hold_speed(rec)
+
+    def _hold_speed(self, rec: FaultRecord) -> None:
+        """The speed rule (`control.speed_hold`): from this detection the reference does
+        not speed up while the team re-forms (a warp already running goes on from where it
+        is); nothing for a hover."""
+        sim = self.sim
+        if sim.trajectory.kind == KIND_HOVER:
+            return
+        t = float(sim.data.time)
+        tau, sig, _ = warp_time(sim.time_warp, t)
+        ws = sim.time_warp = plan_time_warp(sample_into, int(sim.trajectory.kind), sim.trajectory.params, t, tau, sig, sim.dt_c)
+        if not isinstance(sim.trajectory, TrimmedTrajectory):
+            sim.trajectory = TrimmedTrajectory(sim.trajectory, sim.attitude_trim, ws)
+        sim.trajectory.warp = ws
+        rec.schedule_delay_s = float(ws.delay[0])
 
     def _reallocate(self) -> None:
         """The allocator over the cables in service, the cable angle by the rule."""

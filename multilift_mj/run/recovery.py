@@ -124,6 +124,7 @@ def fault_summaries(sim: "Simulation", ts: dict[str, np.ndarray], diverged: bool
             min_separation_after_respacing_m=sep_after,
             cable_angle_deg_after=runner.cable_angle_deg,
             attitude_trim_deg=[float(x) for x in np.degrees(runner.trim_rad)],
+            schedule_delay_s=rec.schedule_delay_s,
         )
         entry["recovered"] = bool(not diverged and rt is not None and within and (required <= 0 or (sep_after is not None and sep_after >= required)))
         out.append(entry)

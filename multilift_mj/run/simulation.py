@@ -47,6 +47,7 @@ from multilift_mj.control.incremental import IncrementalInversion
 from multilift_mj.control.li2014_design import design_gains
 from multilift_mj.control.li2014_formation import MeasuredFormation
 from multilift_mj.control.payload import PayloadCommand, PayloadController, PayloadState
+from multilift_mj.control.speed_hold import WarpState
 from multilift_mj.control.trajectory import DesiredState, make_trajectory
 from multilift_mj.model import ModelIndex, build_spec, model_key, set_initial_state
 from multilift_mj.physics.hooks import ForceHook
@@ -177,6 +178,7 @@ class Simulation:
         #: Helicopters that left the formation (faults), and the scenario's fault events.
         self.escape = EscapeState.none(self.n)
         self.attitude_trim = TrimState.none()  # added to the desired attitude (`control.faulted.TrimmedTrajectory`)
+        self.time_warp = WarpState.none()  # the speed rule's time warp after a fault (`control.speed_hold`)
         self.line_support = LineSupport.none()  # a support left on a line (`control.faulted.LineSupport`)
         self.faults = FaultRunner(self) if sc.faults else None
 
