@@ -39,13 +39,14 @@ SETTLE_S = 10.0
 #: "Faults in flight"); written into every faulted run's summary.
 DESIGN_HANDLES = {
     "anchored": "helicopter_loss: recovers for a corner or a mid-side helicopter of six (fault_heli_loss_6heli: "
-    "helicopters 1, 3, 5 at 200 s, stability 0, back within 1 m and 2° in 1.2–2.5 s; two cables overshoot capacity "
-    "for ~2 s right after the loss, within it from 10 s on); cable_break of a corner of four: recovers "
+    "helicopters 1, 3, 5 at 200 s, and helicopter 3 anywhere from 110 to 420 s with the speed rule, stability 0, back "
+    "within 1 m and 2° in 1.2–2.5 s; two cables overshoot capacity for ~2 s right after the loss, within it from 10 s "
+    "on); cable_break of a corner of four: recovers "
     "(fault_cable_break_4heli: cable 3 held, the container hangs from the line of cables 2 and 4, back within 1 m and "
     "2° 11.9 s after the break); thrust_degradation: at 0.9 of a helicopter's thrust stays within 1 m, 2° and every "
     "capacity throughout (fault_thrust_degradation_6heli); at 0.85 and 0.8 stable, one cable over capacity",
     "li2014": "thrust_degradation: recovers at 0.9 of a helicopter's thrust (fault_thrust_degradation_6heli: "
-    "stability 0, every tension within capacity also in the transient, peak error 1.15 m and 2.6°); cable_break of a "
+    "stability 0, every tension within capacity also in the transient, peak error 1.16 m and 2.6°); cable_break of a "
     "corner of four: does not diverge but does not return within 1 m and 2° (peak error 4.9 m and 14.6°; cable 3 "
     "goes slack again and again, 9–35 % of each 10 s); "
     "helicopter_loss of a corner of six: diverges (fault_heli_loss_6heli: attitude error above 45° 10 s after the loss)",
