@@ -391,7 +391,7 @@ class FaultRunner:
         tau, sig, _ = warp_time(sim.time_warp, t)
         ws = sim.time_warp = plan_time_warp(sample_into, int(sim.trajectory.kind), sim.trajectory.params, t, tau, sig, sim.dt_c)
         if not isinstance(sim.trajectory, TrimmedTrajectory):
-            sim.trajectory = TrimmedTrajectory(sim.trajectory, sim.attitude_trim, ws)
+            sim.trajectory = TrimmedTrajectory(sim.trajectory, sim.attitude_trim)
         sim.trajectory.warp = ws
         rec.schedule_delay_s = float(ws.delay[0])
 
