@@ -16,6 +16,13 @@ compiled loop's own cost per control step is `compiled_step_us_mean` (everything
 physics included) and `overhead_us_per_control_step` (everything but the physics).
 `constrained_realtime_factor` is the 4-helicopter hover with separation rows binding
 all the time (44 m): the allocator's certified active-set path.
+
+Reinforcement learning (`rl_bench`): `rl_steps_per_s` is one Gymnasium environment
+(``hover_mc_cable_angle`` at the wrench layer, uniform random residuals, resets
+included) stepping through the compiled step (`run.handoff.SteppedLoop`);
+`rl_python_steps_per_s` the same environment with ``sim.compiled_loop = false`` (the
+readable Python step, what every environment ran before). `li2014_realtime_factor` is
+transport_4heli flown by the `li2014` design, beside `realtime_factor` (anchored).
 """
 
 from __future__ import annotations
@@ -160,6 +167,41 @@ def sweep_bench(runs: int = 140, workers: int = 2, quick: bool = False, baseline
     }
 
 
+def _rl_steps_per_s(steps: int, compiled: bool) -> float:
+    """Control steps per second of one Gymnasium environment on random residuals."""
+    from multilift_mj.gym import MultiliftEnv
+
+    env = MultiliftEnv("hover_mc_cable_angle", "wrench", {"sim.compiled_loop": compiled}, seed=0)
+    rng = np.random.default_rng(0)
+    actions = rng.uniform(-0.2, 0.2, (steps, env.action_space.shape[0])).astype(np.float32)
+    try:
+        env.reset(seed=0)
+        for a in actions[:200]:  # warm-up: the kernels load (or compile) once
+            env.step(a)
+        env.reset(seed=1)
+        t0 = time.perf_counter()
+        for a in actions:
+            _, _, terminated, truncated, _ = env.step(a)
+            if terminated or truncated:
+                env.reset()
+        return steps / (time.perf_counter() - t0)
+    finally:
+        env.close()
+
+
+def rl_bench(quick: bool = False) -> dict[str, float]:
+    """The reinforcement-learning figures of the module docstring."""
+    steps = 3000 if quick else 20000
+    li = load_scenario("transport_4heli").replace(**{"control.design": "li2014", "sim.duration_s": 30.0 if quick else 120.0})
+    _e2e(li.replace(**{"sim.duration_s": 1.0}))
+    sim_s, wall = _e2e(li)
+    return {
+        "rl_steps_per_s": _rl_steps_per_s(steps, compiled=True),
+        "rl_python_steps_per_s": _rl_steps_per_s(max(steps // 10, 1000), compiled=False),
+        "li2014_realtime_factor": sim_s / wall,
+    }
+
+
 def run_bench(repeats: int = 3, quick: bool = False, sweep_runs: int = 1400, workers: int = 2) -> dict[str, Any]:
     """Every figure of the module docstring; `sweep` is `sweep_bench(sweep_runs, workers)`
     with its serial baseline over one replicate of every cell (None with sweep_runs = 0).
@@ -238,7 +280,9 @@ def run_bench(repeats: int = 3, quick: bool = False, sweep_runs: int = 1400, wor
     overhead = (wall_e2e / sim_s) / (wall_phys / sc.sim.duration_s)
     phys_per_ctrl = wall_phys / (sc.sim.duration_s / sc.sim.control_dt_s)
     sweep = sweep_bench(70 if quick else sweep_runs, workers, quick, baseline_seeds=1) if sweep_runs > 0 else None
+    rl = rl_bench(quick)
     return {
+        **rl,
         "realtime_factor": realtime,
         "physics_only_realtime_factor": sc.sim.duration_s / wall_phys,
         "overhead_ratio": overhead,
@@ -257,6 +301,8 @@ def run_bench(repeats: int = 3, quick: bool = False, sweep_runs: int = 1400, wor
             "overhead_ratio<=3": overhead <= 3.0,
             "allocation_us_median<=30": alloc_us <= 30.0,
             "per_n_no_worse_than_linear": all(v["cost_vs_linear_from_3"] <= 1.0 for v in per_n.values()),
+            "rl_steps_per_s>=10x_python": rl["rl_steps_per_s"] >= 10.0 * rl["rl_python_steps_per_s"],
+            "li2014_realtime_factor>=0.8x_anchored": rl["li2014_realtime_factor"] >= 0.8 * realtime,
             "sweep_overhead_ratio<=1.15": None if sweep is None else sweep["sweep_overhead_ratio"] <= 1.15,
         },
         "sim_time_s": sim_s,

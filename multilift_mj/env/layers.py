@@ -12,13 +12,10 @@ from multilift_mj.config import Scenario
 from multilift_mj.constants import GRAVITY, HELI_MASS_KG
 from multilift_mj.control.allocation import AllocationResult
 from multilift_mj.control.helicopter import HelicopterCommands
-from multilift_mj.control.payload import PayloadCommand, PayloadController, PayloadState
-from multilift_mj.control.trajectory import DesiredState
-from multilift_mj.geometry import cross_rows, geometry_matrix
+from multilift_mj.geometry import geometry_matrix
 
 WRENCH, CABLE_FORCES, HELICOPTER_COMMANDS = "wrench", "cable_forces", "helicopter_commands"
 LAYERS = (WRENCH, CABLE_FORCES, HELICOPTER_COMMANDS)
-E_DOWN = np.array([0.0, 0.0, 1.0])
 #: Cable-force actions whose wrench G·F misses the top layer's by more than this
 #: fraction of T_max (N, N·m) count as saturated: the top layer's integrators hold, as
 #: they do when the project's allocator reports a fallback.
@@ -33,59 +30,28 @@ COMMAND_THRUST_FACTOR = 2.0
 # --- stand-ins: the action in the place of a layer, behind that layer's interface ------
 
 
-class _TopLayerFromAction:
-    """Stands in for the PayloadController inside ``Simulation.control``.
-
-    Returns ``wrench_body`` (what the middle layer is asked for) and, for the formation
-    in ``formation_reference = "measured"`` mode, the accelerations that ``applied``
-    (the wrench the action really puts on the payload) implies through m and J.
-    ``hold_integrators`` (set by Simulation.control from the allocation) reaches the
-    real top layer, which keeps computing the reference.
-    """
-
-    def __init__(self, reference: PayloadController) -> None:
-        self.reference = reference
-        self.wrench_body = np.zeros(6)
-        self.applied = np.zeros(6)
-
-    @property
-    def hold_integrators(self) -> bool:
-        return self.reference.hold_integrators
-
-    @hold_integrators.setter
-    def hold_integrators(self, value: bool) -> None:
-        self.reference.hold_integrators = value
-
-    def update(self, des: DesiredState, st: PayloadState, R_frame: np.ndarray | None = None) -> PayloadCommand:
-        R = st.R if R_frame is None else R_frame
-        ref = self.reference
-        force_ned = R @ self.applied[:3]
-        moment = self.applied[3:].copy()
-        acc = force_ned / ref.m + GRAVITY * E_DOWN
-        wdot = (moment - cross_rows(st.omega, ref.J * st.omega)) / ref.J
-        return PayloadCommand(force_ned, moment, self.wrench_body.copy(), acc, wdot)
-
-
 class _MiddleLayerFromAction:
-    """Stands in for the CableForceAllocator: returns the action's cable forces.
+    """The action's cable forces in the place of the CableForceAllocator's answer.
 
-    ``feasible`` (which releases the top layer's integrators) holds while G·F meets the
-    wrench asked for within WRENCH_MATCH_TOL·T_max.
+    The project's allocation runs first (the agent's reference F_ref, feasible or not).
+    The action F is then the answer: the top layer's command moves by what it changes,
+    w + G·(F − F_ref) (exactly w, bit for bit, when F is the project's answer), and
+    ``feasible`` (which releases the top layer's integrators) holds while the project's
+    answer was feasible and G·F stays within WRENCH_MATCH_TOL·T_max of G·F_ref.
     """
 
     def __init__(self, attachments: np.ndarray, tension_max_N: float) -> None:
         self.G = geometry_matrix(attachments)
         self.tol = WRENCH_MATCH_TOL * tension_max_N
-        self.forces = np.zeros((attachments.shape[0], 3))
 
-    def achieved(self, forces: np.ndarray) -> np.ndarray:
-        return self.G @ forces.reshape(-1)
-
-    def allocate(self, wrench_body: np.ndarray, cable_angle_rad: float | np.ndarray) -> AllocationResult:
-        F = self.forces.copy()
-        w = self.achieved(F)
-        ok = bool(np.max(np.abs(w - wrench_body)) <= self.tol)
-        return AllocationResult(F, np.linalg.norm(F, axis=1), w, ok, "ok" if ok else "action_misses_wrench", 0)
+    def result(self, forces: np.ndarray, forces_ref: np.ndarray, ref_feasible: bool,
+               wrench_body: np.ndarray) -> tuple[AllocationResult, np.ndarray]:  # fmt: skip
+        """(the action's forces as the allocation's answer, the command that goes with them)."""
+        F = np.array(forces, dtype=np.float64)
+        change = self.G @ (F - forces_ref).reshape(-1)
+        ok = bool(ref_feasible) and bool(np.max(np.abs(change)) <= self.tol)
+        res = AllocationResult(F, np.linalg.norm(F, axis=1), self.G @ F.reshape(-1), ok, "ok" if ok else "action_misses_wrench", 0)
+        return res, wrench_body + change
 
 
 class _BottomLayerCapture:
@@ -100,9 +66,12 @@ class _BottomLayerCapture:
     def __init__(self, n: int) -> None:
         self.n = n
         self.inputs: dict[str, np.ndarray] = {}
+        self.args: tuple = ()
 
-    def update(self, ref_pos, ref_vel, ref_acc, pos, vel, cable_force_ned, v_air_ned, psi_cmd) -> HelicopterCommands:
+    def update(self, ref_pos, ref_vel, ref_acc, pos, vel, cable_force_ned, v_air_ned, psi_cmd, *extra) -> HelicopterCommands:
         self.inputs = {"heli_cable_force_ff": np.array(cable_force_ned, float), "heli_heading_ref": np.array(psi_cmd, float)}
+        #: Every input, exact, in the bottom layer's order (li2014: + filtered commands, accelerations).
+        self.args = tuple(np.array(x, float) for x in (ref_pos, ref_vel, ref_acc, pos, vel, cable_force_ned, v_air_ned, psi_cmd, *extra))
         z = np.zeros(self.n)
         return HelicopterCommands(z, z.copy(), z.copy(), z.copy())
 

@@ -27,7 +27,7 @@ from multilift_mj import frames
 from multilift_mj.config import Scenario, load_scenario
 from multilift_mj.control.allocation import CableForceAllocator
 from multilift_mj.control.helicopter import HelicopterController
-from multilift_mj.control.payload import PayloadController
+from multilift_mj.control.payload import PayloadCommand, PayloadController
 from multilift_mj.control.trajectory import DesiredState
 from multilift_mj.env.layers import (
     CABLE_FORCES,
@@ -36,12 +36,13 @@ from multilift_mj.env.layers import (
     WRENCH,
     _BottomLayerCapture,
     _MiddleLayerFromAction,
-    _TopLayerFromAction,
     action_bounds,
     observation_shapes,
 )
 from multilift_mj.run import ExitStatus, Observation, Simulation
-from multilift_mj.run.step import pack_commands
+from multilift_mj.run.handoff import SteppedLoop
+from multilift_mj.run.recorder import Recorder
+from multilift_mj.run.step import allocation_frame, pack_commands, replace_wrench
 
 
 @dataclass(frozen=True)
@@ -64,14 +65,20 @@ class RewardConfig:
 class MultiliftPhysics(dm_mujoco.Physics):
     """dm_control Physics stepped as ``multilift run`` steps: the force hook in every physics step.
 
-    ``step(n)`` assumes ``mj_step1`` and the hook already ran for the current state (the
-    task does that when it forms the observation) and ends with ``mj_step1`` of the
-    state reached. MuJoCo warnings do not raise here: the task ends the episode on them.
+    ``step(n)`` is the second half of the control step the task began (``mj_step1`` and
+    the hook ran for the current state when the task formed the observation): mj_step2
+    and the remaining sub-steps. The next ``mj_step1`` is the next step's start
+    (`Simulation.start_step`: a fault due there comes first). Where the compiled step ran
+    the physics already (`run.compiled.SteppedLoop.finish`), the task says so
+    (`stepped`) and ``step`` does nothing. MuJoCo warnings do not raise here: the task
+    ends the episode on them.
     """
 
     _sim: Simulation | None = None
     #: (N,) lowest cable tension at the hook evaluations inside the last step (inf if none).
     substep_min_tension: np.ndarray = np.zeros(0)
+    #: The task's compiled step ran this step's physics.
+    stepped: bool = False
 
     def attach(self, sim: Simulation) -> None:
         """Wrap `sim`'s own MjModel/MjData (unless already wrapped) and step with its hook."""
@@ -85,35 +92,71 @@ class MultiliftPhysics(dm_mujoco.Physics):
         sim = self._sim
         if sim is None:
             raise RuntimeError("MultiliftPhysics.step: no simulation bound (reset the environment first)")
+        if self.stepped:
+            self.stepped = False
+            return
         t_min = np.full(sim.n, np.inf)
         sim.physics_substeps(lambda t, tension: np.minimum(t_min, tension, out=t_min), n_sub=nstep)
-        mujoco.mj_step1(sim.model, sim.data)
         self.substep_min_tension = t_min
+
+    def after_reset(self) -> None:
+        """Nothing: the task's `initialize_episode` begins the first control step itself,
+        as `multilift run` does (dm_control's ``mj_forward`` here would change ``qacc``,
+        which the li2014 bottom layer reads as the measured acceleration)."""
 
 
 # --- the task -------------------------------------------------------------------------------
 
+#: The observation's payload entries, in `_observation_dict`'s order.
+_PAYLOAD_KEYS = ("payload_pos", "payload_vel", "payload_euler", "payload_omega", "payload_pos_des", "payload_vel_des",
+                 "payload_acc_des", "payload_euler_des", "payload_euler_rate_des", "payload_euler_acc_des")  # fmt: skip
+
+
+def _rows(des: DesiredState) -> tuple[np.ndarray, ...]:
+    return des.pos, des.vel, des.acc, des.euler, des.euler_rate, des.euler_acc
+
+
+def _with_wrench(cmd: PayloadCommand, wrench: np.ndarray, frame: np.ndarray, sim: Simulation) -> PayloadCommand:
+    """The top layer's command with `wrench` in its place (`run.step.replace_wrench`)."""
+    parts = (cmd.force_ned, cmd.moment_body, cmd.wrench_body, cmd.acc_ned, cmd.omega_dot_body)
+    out = PayloadCommand(*(np.array(x, dtype=np.float64) for x in parts))
+    replace_wrench(out.force_ned, out.moment_body, out.wrench_body, out.acc_ned, out.omega_dot_body,
+                   np.asarray(wrench, dtype=np.float64), frame, sim.mass, sim.payload_ctrl.J)  # fmt: skip
+    return out
+
+
 
 class _Episode:
-    """One episode's Simulation (controllers, wind, noise) on the environment's MjData."""
+    """One episode's Simulation (controllers, wind, noise, faults) on the environment's
+    MjData. Each control step runs `Simulation`'s own step with the agent's action as a
+    hand-off at its layer: the wrench replaces the top layer's command
+    (`run.step.replace_wrench`), cable forces the allocation's answer (the project's
+    allocation runs and is the agent's reference), helicopter commands the bottom
+    layer's (its inputs are the observation). From step 1 on the step runs compiled
+    (`run.handoff.SteppedLoop`: the kernels `multilift run` runs, cut at the layer) where
+    `Simulation.uses_compiled_loop` says so; step 0, and every step otherwise, runs
+    `Simulation`'s Python step with stand-ins for the layer (`env.layers`)."""
 
-    def __init__(self, sim: Simulation, layer: str) -> None:
+    def __init__(self, sim: Simulation, layer: str, n_steps: int) -> None:
         self.sim = sim
-        self.top = sim.payload_ctrl
-        self.allocator = sim.allocator
         self.heli = sim.heli_ctrl
-        if layer in (WRENCH, CABLE_FORCES):
-            self.top_action = _TopLayerFromAction(self.top)
-            sim.payload_ctrl = self.top_action
-        if layer == CABLE_FORCES:
-            self.middle_action = _MiddleLayerFromAction(sim.g, sim.sc.control.tension_max_N)
-            sim.allocator = self.middle_action
+        self.middle = _MiddleLayerFromAction(sim.g, sim.sc.control.tension_max_N) if layer == CABLE_FORCES else None
         if layer == HELICOPTER_COMMANDS:
             self.capture = _BottomLayerCapture(sim.n)
             sim.heli_ctrl = self.capture
+        self.compiled = sim.uses_compiled_loop()
+        #: The compiled step's record (the kernels write one; the environment keeps it).
+        self.recorder = Recorder(sim, n_steps) if self.compiled else None
+        self.stepper: SteppedLoop | None = None
         self.step = 0
         self.obs: Observation | None = None
         self.des: DesiredState | None = None
+        self.cmd: PayloadCommand | None = None
+        #: The project's allocation this step (cable_forces: the agent's reference).
+        self.forces_ref = np.zeros((sim.n, 3))
+        self.forces_ref_ok = True
+        #: The bottom layer's inputs this step (`MultiliftTask.bottom_layer_inputs`).
+        self.bottom_inputs: tuple = ()
         self.held_ctrl = np.zeros(0)
 
 
@@ -166,9 +209,26 @@ class MultiliftTask(control.Task):
 
     @property
     def project_controller(self) -> PayloadController | CableForceAllocator | HelicopterController:
-        """The project's own controller object for this task's layer, this episode."""
+        """The project's own controller object for this task's layer, now (a fault's
+        reconfiguration replaces the allocator)."""
         ep = self._episode()
-        return {WRENCH: ep.top, CABLE_FORCES: ep.allocator, HELICOPTER_COMMANDS: ep.heli}[self.layer]
+        return {WRENCH: ep.sim.payload_ctrl, CABLE_FORCES: ep.sim.allocator, HELICOPTER_COMMANDS: ep.heli}[self.layer]
+
+    @property
+    def bottom_layer_inputs(self) -> tuple:
+        """The bottom layer's inputs this step, exact (``helicopter_commands`` layer), in
+        its ``update`` order: references (p, v, a), helicopter positions and velocities,
+        cable-force feed-forward, air velocities, headings; li2014's incremental inversion
+        also reads the filtered commands and the measured accelerations
+        (`control.incremental.IncrementalInversion.update`). The observation carries the
+        same numbers, non-finite ones read as 0."""
+        return self._episode().bottom_inputs
+
+    @property
+    def reference_forces(self) -> np.ndarray:
+        """The project's allocation of this step's wrench reference (``cable_forces``
+        layer: what the project's middle layer answers, the agent's reference), (N, 3) body."""
+        return self._episode().forces_ref.copy()
 
     def _episode(self) -> _Episode:
         if self._ep is None:
@@ -211,15 +271,15 @@ class MultiliftTask(control.Task):
             sim.reset(self.episode_seed)
         self._sim_fresh = False
         physics.attach(sim)
+        physics.stepped = False
         m, d = physics.model.ptr, physics.data.ptr
-        self._ep = _Episode(sim, self.layer)
+        self._ep = _Episode(sim, self.layer, self.n_steps)
         self.exit_status = ExitStatus.COMPLETED
         self.tension_lost = False
         self.allocation_fallback_steps = 0
         self._held_refs = {}
         mujoco.mj_resetDataKeyframe(m, d, 0)
         sim.wind.reset(sim.init.payload_pos, np.zeros(3))
-        mujoco.mj_step1(m, d)
         self._begin_control_step(physics)
 
     def before_step(self, action: Any, physics: MultiliftPhysics) -> None:
@@ -227,38 +287,70 @@ class MultiliftTask(control.Task):
         a = self._checked_action(action)
         if self.exit_status is not ExitStatus.COMPLETED:
             return  # nothing to control (dm_control resets after the LAST step)
+        if ep.stepper is not None:
+            feasible = self._finish_compiled(ep, a)
+            physics.substep_min_tension = ep.stepper.scr.sub_min
+            physics.stepped = True
+        else:
+            feasible = self._finish_python(ep, a, physics)
+        self.allocation_fallback_steps += not feasible
+
+    def _finish_python(self, ep: _Episode, a: np.ndarray, physics: MultiliftPhysics) -> bool:
+        """The rest of `Simulation`'s Python step, the action at its layer."""
         sim = ep.sim
         if self.layer == HELICOPTER_COMMANDS:
             ctrl = physics.data.ptr.ctrl
             ctrl[sim.idx.servo_act] = a[:, :3] + ep.held_ctrl[sim.idx.servo_act]
             ctrl[sim.idx.thrust_act] = a[:, 3] + ep.held_ctrl[sim.idx.thrust_act]
-            return
+            return True  # counted when the step began
+        frame = self._held_refs["wrench_frame"]
         if self.layer == WRENCH:
-            ep.top_action.wrench_body = a
-            ep.top_action.applied = a
+            cmd = _with_wrench(ep.cmd, a, frame, sim)
+            res = sim.allocate(cmd)
         else:
-            ep.middle_action.forces = a
-            ep.top_action.wrench_body = self._held_refs["wrench_ref"]
-            ep.top_action.applied = ep.middle_action.achieved(a)
-        out = sim.control(ep.obs, ep.des)
-        self.allocation_fallback_steps += not out["alloc"].feasible
+            res, wrench = ep.middle.result(a, ep.forces_ref, ep.forces_ref_ok, self._held_refs["wrench_ref"])
+            cmd = _with_wrench(ep.cmd, wrench, frame, sim)
+        return sim.control_bottom(ep.obs, ep.des, cmd, res)["alloc"].feasible
+
+    def _finish_compiled(self, ep: _Episode, a: np.ndarray) -> bool:
+        """The rest of the compiled step, the action at its layer."""
+        stepper = ep.stepper
+        if self.layer == WRENCH:
+            return stepper.finish(a)
+        if self.layer == CABLE_FORCES:
+            res, wrench = ep.middle.result(a, ep.forces_ref, ep.forces_ref_ok, self._held_refs["wrench_ref"])
+            stepper.use_forces(res.forces_body, wrench, res.feasible)
+            stepper.formation()
+            feasible = res.feasible
+        else:
+            feasible = True  # counted when the step began
+        if self.layer == HELICOPTER_COMMANDS:
+            stepper.use_commands(a)
+        else:
+            stepper.bottom()
+        stepper.physics()
+        return feasible
 
     def after_step(self, physics: MultiliftPhysics) -> None:
         ep = self._episode()
         ep.step += 1
+        if ep.compiled and ep.stepper is None:
+            # Step 0 ran in Python (it starts every filter and the allocator), as in `multilift run`.
+            ep.stepper = SteppedLoop(ep.sim, ep.recorder, ep.step)
         self._begin_control_step(physics)
         rc, st = self.reward_config, self.scenario.stability
-        obs, des = ep.obs, ep.des
-        e = des.pos - obs.payload.pos
+        obs_t, pos, euler, tension = self._reward_inputs
+        des_pos, des_euler = ep.des.pos, ep.des.euler
+        e = des_pos - pos
         e_p = math.sqrt(e @ e)
-        ea = frames.wrap_angle(des.euler - obs.payload.euler)
+        ea = frames.wrap_angle(des_euler - euler)
         e_a = math.sqrt(ea @ ea)
         e_p = st.max_pos_err_m if not e_p <= st.max_pos_err_m else e_p  # NaN → the threshold
         att_max = math.radians(st.max_att_err_deg)
         e_a = att_max if not e_a <= att_max else e_a
         slack = 0
-        if obs.t > st.tension_loss_after_s:
-            lowest = np.minimum(physics.substep_min_tension, obs.tension)
+        if obs_t > st.tension_loss_after_s:
+            lowest = np.minimum(physics.substep_min_tension, tension)
             slack = int(np.count_nonzero(~(lowest > 0.0)))
             self.tension_lost |= slack > 0
         r = -self.dt * (e_p / rc.pos_scale_m + e_a / rc.att_scale_rad + rc.slack_penalty * slack)
@@ -288,58 +380,75 @@ class MultiliftTask(control.Task):
 
     # --- one control step, up to the action ----------------------------------------------
     def _begin_control_step(self, physics: MultiliftPhysics) -> None:
-        """What Simulation.run does between mj_step1 and the control, plus the upper layers."""
+        """The step's start as `Simulation` runs it (faults due, kinematics, wind, hook,
+        check), the layers above the agent's, and the observation."""
         ep = self._ep
+        if ep.stepper is not None:
+            self._begin_compiled(ep)
+            return
         sim = ep.sim
-        d = physics.data.ptr
-        obs, wind = sim.prepare_control_step()  # the same code path as Simulation.run
+        obs, wind = sim.start_step(ep.step)
         des = sim.trajectory.sample(obs.t)
         ep.obs, ep.des = obs, des
         self.exit_status = sim.check(obs, des)
         refs = self._held_refs
         if self.exit_status is ExitStatus.COMPLETED:
-            frame = sim.allocation_frame(des, obs)
+            ep.cmd = cmd = sim.control_top(obs, des)  # the project's top layer
+            refs = {"wrench_ref": cmd.wrench_body}
+            if self.layer == CABLE_FORCES:  # the project's allocation: the agent's reference
+                res = sim.allocate(cmd)
+                ep.forces_ref, ep.forces_ref_ok = res.forces_body, res.feasible
             if self.layer == HELICOPTER_COMMANDS:
-                out = sim.control(obs, des)
+                out = sim.control_bottom(obs, des, cmd, sim.allocate(cmd))
                 self.allocation_fallback_steps += not out["alloc"].feasible
-                ep.held_ctrl = d.ctrl.copy()  # the step's command noise (module docstring)
+                ep.held_ctrl = physics.data.ptr.ctrl.copy()  # the step's command noise (module docstring)
+                ep.bottom_inputs = ep.capture.args
                 ref = out["ref"]
-                refs = {
-                    "wrench_ref": out["cmd"].wrench_body,
-                    "cable_force_ref": out["alloc"].forces_body,
-                    "heli_pos_ref": ref.pos,
-                    "heli_vel_ref": ref.vel,
-                    "heli_acc_ref": ref.acc,
-                    **ep.capture.inputs,
-                }
-            else:
-                cmd = ep.top.update(des, obs.payload, frame if self._desired_frame else None)
-                refs = {"wrench_ref": cmd.wrench_body}
-            refs["wrench_frame"] = frame
+                refs.update(cable_force_ref=out["alloc"].forces_body, heli_pos_ref=ref.pos, heli_vel_ref=ref.vel,
+                            heli_acc_ref=ref.acc, **ep.capture.inputs)  # fmt: skip
+            refs["wrench_frame"] = sim.allocation_frame(des, obs)
             self._held_refs = refs
-        self._observation = self._observation_dict(sim, obs, des, wind, refs)
-
-    def _observation_dict(self, sim: Simulation, obs: Observation, des: DesiredState, wind: np.ndarray, refs: Mapping[str, np.ndarray]) -> collections.OrderedDict[str, np.ndarray]:
         p = obs.payload
-        values = {
-            "payload_pos": p.pos,
-            "payload_vel": p.vel,
-            "payload_euler": p.euler,
-            "payload_omega": p.omega,
-            "payload_pos_des": des.pos,
-            "payload_vel_des": des.vel,
-            "payload_acc_des": des.acc,
-            "payload_euler_des": des.euler,
-            "payload_euler_rate_des": des.euler_rate,
-            "payload_euler_acc_des": des.euler_acc,
-            "heli_pos": obs.heli_pos,
-            "heli_vel": obs.heli_vel,
-            "heli_air_vel": obs.heli_vel - sim.hook_wind_heli_ned,
-            "cable_tension": obs.tension,
-            "cable_direction": sim.hook.direction_ned,
-            "wind": wind,
-            **refs,
-        }
+        self._reward_inputs = (obs.t, p.pos, p.euler, obs.tension)
+        self._observation = self._observation_dict(
+            (p.pos, p.vel, p.euler, p.omega, *_rows(des)), obs.heli_pos, obs.heli_vel, sim.hook_wind_heli_ned, obs.tension,
+            sim.hook.direction_ned, wind, refs)  # fmt: skip
+
+    def _begin_compiled(self, ep: _Episode) -> None:
+        """`_begin_control_step` on the compiled step (`run.handoff.SteppedLoop`), its
+        parts above the agent's layer."""
+        sim, stepper = ep.sim, ep.stepper
+        s = stepper.scr
+        self.exit_status = stepper.begin()
+        des = DesiredState(*(s.des[i].copy() for i in range(6)))
+        ep.des = des
+        if self.exit_status is ExitStatus.COMPLETED:
+            refs = {"wrench_ref": s.wrench.copy(), "wrench_frame": allocation_frame(sim.desired_frame, des.euler, s.R)}
+            if self.layer != WRENCH:
+                ep.forces_ref_ok = feasible = stepper.allocate()
+                ep.forces_ref = s.forces.copy()
+            if self.layer == HELICOPTER_COMMANDS:
+                self.allocation_fallback_steps += not feasible
+                stepper.formation()
+                refs.update(cable_force_ref=s.forces.copy(), heli_pos_ref=s.ref_p.copy(), heli_vel_ref=s.ref_v.copy(),
+                            heli_acc_ref=s.ref_a.copy(), heli_heading_ref=stepper.parts.step.heading.copy(),
+                            heli_cable_force_ff=s.f_ff.copy())  # fmt: skip
+                extra = (s.filtered, s.acc_h) if sim.li2014 else ()
+                ep.bottom_inputs = tuple(x.copy() for x in (s.ref_p, s.ref_v, s.ref_a, s.heli_pos, s.heli_vel, s.f_ff, s.v_air,
+                                                            stepper.parts.step.heading, *extra))  # fmt: skip
+            self._held_refs = refs
+        tension = s.tension.copy()
+        self._reward_inputs = (float(s.t[0]), s.pos.copy(), s.euler.copy(), tension)
+        self._observation = self._observation_dict((s.pos, s.vel, s.euler, s.omega, *s.des), s.heli_pos, s.heli_vel,
+                                                   sim.hook_wind_heli_ned, tension, s.dirn, s.wind, self._held_refs)
+
+    def _observation_dict(self, payload: tuple, heli_pos, heli_vel, heli_wind, tension, direction, wind,
+                          refs: Mapping[str, np.ndarray]) -> collections.OrderedDict[str, np.ndarray]:
+        """The observation (module docstring): copies, NaN/inf read as 0. payload: the
+        payload's pos, vel, euler, omega, then the desired state's six rows."""
+        values = dict(zip(_PAYLOAD_KEYS, payload))
+        values.update(heli_pos=heli_pos, heli_vel=heli_vel, heli_air_vel=heli_vel - heli_wind, cable_tension=tension,
+                      cable_direction=direction, wind=wind, **refs)  # fmt: skip
         out: collections.OrderedDict[str, np.ndarray] = collections.OrderedDict()
         for name, shape in self._shapes.items():
             v = values.get(name)
@@ -386,8 +495,6 @@ def load(
         sc = scenario.replace(**dict(overrides)) if overrides else scenario
     else:
         sc = load_scenario(scenario, dict(overrides) if overrides else None)
-    if sc.control.design != "anchored":
-        raise ValueError(f"control.design = {sc.control.design!r}: the RL environment flies the 'anchored' design only (so far)")
     seed = sc.sim.seed if seed is None else int(seed)
     if seed < 0:
         raise ValueError(f"seed = {seed}: must be >= 0")
@@ -409,11 +516,12 @@ def project_policy(env: control.Environment) -> Callable[[dm_env.TimeStep], np.n
         o = ts.observation
         if task.layer == WRENCH:
             return o["wrench_ref"].copy()
+        if task.layer == CABLE_FORCES:  # the allocator in service, as `multilift run` calls it
+            return task.reference_forces
         ctrl = task.project_controller
-        if task.layer == CABLE_FORCES:
-            return ctrl.allocate(o["wrench_ref"], task.cable_angle_rad).forces_body
-        hc = ctrl.update(o["heli_pos_ref"], o["heli_vel_ref"], o["heli_acc_ref"], o["heli_pos"], o["heli_vel"], o["heli_cable_force_ff"], o["heli_air_vel"], o["heli_heading_ref"])
+        hc = ctrl.update(*task.bottom_layer_inputs)
         cmds = pack_commands(hc.psi, hc.theta, hc.phi, hc.thrust)
-        return ctrl.lead(cmds) if ctrl.lead is not None else cmds
+        lead = getattr(ctrl, "lead", None)  # li2014's incremental inversion has none
+        return lead(cmds) if lead is not None else cmds
 
     return policy

@@ -232,11 +232,10 @@ class Simulation:
 
     def allocate(self, cmd: PayloadCommand):
         """Middle layer: cable forces (body) for the commanded wrench."""
-        self.line_support.clock[0] = self.data.time  # = the compiled loop's (a held cable's tension runs on time)
         if self.probe is None or self.probe.allocation is None:
-            return self.allocator.allocate(cmd.wrench_body, self.alpha)
+            return self.allocate_wrench(cmd.wrench_body)
         t0 = time.perf_counter()
-        res = self.allocator.allocate(cmd.wrench_body, self.alpha)
+        res = self.allocate_wrench(cmd.wrench_body)
         self.probe.allocation(self, cmd.wrench_body, res, time.perf_counter() - t0)
         return res
 
@@ -371,12 +370,22 @@ class Simulation:
                 return CompiledLoop(self, rec, n_steps).run(progress)
         return ExitStatus.COMPLETED  # pragma: no cover - the last step returns
 
+    def start_step(self, step: int) -> tuple[Observation, np.ndarray]:
+        """The boundary of control step `step`: the fault events due (before its
+        mj_step1), then `begin_control_step`. Every entry point starts a step here."""
+        if self.faults is not None:
+            self.faults.apply_due(step)
+        return self.begin_control_step()
+
+    def allocate_wrench(self, wrench_body: np.ndarray):
+        """The middle layer as `allocate` calls it (the allocator in service, its angles)."""
+        self.line_support.clock[0] = self.data.time  # = the compiled loop's (a held cable's tension runs on time)
+        return self.allocator.allocate(wrench_body, self.alpha)
+
     def python_step(self, rec: Recorder, step: int, n_steps: int, progress) -> ExitStatus | None:
         """One control step of the loop; returns the run's final status after the last
         step or a failed check (the final sample is recorded), else None."""
-        if self.faults is not None:
-            self.faults.apply_due(step)
-        obs, wind = self.begin_control_step()
+        obs, wind = self.start_step(step)
         des = self.trajectory.sample(obs.t)
         status = self.check(obs, des)
         if self.stop_requested and status is ExitStatus.COMPLETED:
@@ -387,8 +396,11 @@ class Simulation:
         self.finish_step_from(rec, step, obs, des, wind, None, progress)
         return None
 
-    def finish_step_from(self, rec: Recorder, step: int, obs: Observation, des: DesiredState, wind: np.ndarray, cmd, progress) -> None:
-        """The rest of a control step after the check (and the top layer, if `cmd` is given)."""
+    def finish_step_from(self, rec: Recorder, step: int, obs: Observation, des: DesiredState, wind: np.ndarray, cmd, progress,
+                         track: Callable[[float, np.ndarray], None] | None = None) -> dict[str, Any]:
+        """The rest of a control step after the check (and the top layer, if `cmd` is given).
+        track: sees every later sub-step's tensions (default the recorder's). Returns the
+        step's layers' outputs (`control`)."""
         timed = self.probe is not None and self.probe.control is not None
         t0 = time.perf_counter() if timed else 0.0
         if cmd is None:
@@ -400,9 +412,10 @@ class Simulation:
         self.fallback_steps += not out["alloc"].feasible
         self.qp_steps += self._needed_solver(out["alloc"])
         rec.record(step, obs, out, wind)
-        self.physics_substeps(rec.track_physics)
+        self.physics_substeps(rec.track_physics if track is None else track)
         if progress is not None:
             progress(self.data.time)
+        return out
 
 
     def _python_solves(self) -> int:

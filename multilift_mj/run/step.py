@@ -294,3 +294,22 @@ def helicopter_acceleration(qacc, heli_v):
     out = np.empty((n, 3))
     frames.ned_to_mj_into(a_mj, out)  # D is an involution: MuJoCo → NED
     return out
+
+
+@njit
+def replace_wrench(force_ned, moment, wrench, acc, wdot, action, R_frame, mass, inertia):
+    """An agent's wrench (6,) (allocation frame) in place of the top layer's command, in
+    place: the command moves by the difference, so the accelerations the formation feeds
+    forward are the ones the action implies through m and J (a zero difference leaves the
+    top layer's command bit for bit)."""
+    for j in range(3):
+        df = 0.0
+        for k in range(3):
+            df += R_frame[j, k] * (action[k] - wrench[k])
+        force_ned[j] += df
+        acc[j] += df / mass
+        dm = action[3 + j] - wrench[3 + j]
+        moment[j] += dm
+        wdot[j] += dm / inertia[j]
+    for j in range(6):
+        wrench[j] = action[j]
