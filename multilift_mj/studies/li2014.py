@@ -41,7 +41,7 @@ from typing import Any, Callable
 from multilift_mj import storage
 from multilift_mj.config import DESIGNS as KNOWN_DESIGNS
 from multilift_mj.config import ConfigError, Scenario, load_scenario
-from multilift_mj.studies.li2014_compare import study_document
+from multilift_mj.studies.li2014_compare import STUDIES, study_document
 from multilift_mj.studies.li2014_report import report_markdown, write_figures
 
 STUDY = "li2014"
@@ -64,7 +64,7 @@ class Experiment:
 
 EXPERIMENTS = (
     Experiment("cable_angle", "hover_mc_cable_angle", "sweep", "cable-angle Monte Carlo: α = 33…39°, V = 2…20 m/s (published: Figs. 5.4–5.6)"),
-    Experiment("stiffness", "hover_mc_stiffness", "sweep", "cable-stiffness Monte Carlo: E = 1…60 GPa, V = 2…20 m/s (published tables not provided)"),
+    Experiment("stiffness", "hover_mc_stiffness", "sweep", "cable-stiffness Monte Carlo: E = 1…60 GPa, V = 2…20 m/s (published: Figs. 5.8–5.10)"),
     Experiment("transport_4heli", "transport_4heli", "run", "four helicopters carry 6500 kg 3225 m north (published: Sec. 5.2.3)"),
     Experiment("transport_6heli", "transport_6heli", "run", "six helicopters carry 9500 kg on 65 m cables (published: Sec. 5.2.4)"),
     Experiment("step_gust_4heli", "step_gust_4heli", "run", "a 10 m/s step gust in a 250 m hover (no published numbers)"),
@@ -222,11 +222,14 @@ def _sweep_tables(job: _Job) -> dict[str, Any]:
     from multilift_mj.sweep import read_records, result_rows, table_stats
 
     rows = result_rows(job.plan, read_records(job.folder, job.plan))
+    col = next(s[3] for s in STUDIES if s[0] == job.experiment.name)
+    codes = [[r["wind.speed_mps"], r[col], r["stability_code"]] for r in rows if r.get("status") == "ok" and col in r]
     walls = [r["wall_time_s"] for r in rows if isinstance(r.get("wall_time_s"), (int, float))]
     return {
         "grid": job.plan.grid,
         "stats": {m: table_stats(rows, job.plan.grid, m) for m in SWEEP_METRICS},
         "seeds": job.plan.seeds,
+        "codes": codes,
         "run_wall_s": sum(walls),
         "mean_run_wall_s": sum(walls) / len(walls) if walls else None,
     }
@@ -331,12 +334,29 @@ def run_study(
         wall = time.perf_counter() - t0
         head = _study_head(designs, options, exps, wall, "complete")
         doc = study_document(load_published(), collected, designs)
+        sens = _sensitivity_summary(out)
+        if sens is not None:  # the error budget and the readings' agreement, when --sensitivity has run here
+            doc["sensitivity"] = sens
         figures = {k: str(p.relative_to(out)) for k, p in write_figures(out / "figures", doc).items()}
         storage.write_json(study_json, {**head, **doc, "figures": figures})
         storage.write_text(out / "report.md", report_markdown(head, doc, figures))
     n_failed = sum(int(e.get("n_failed", e.get("status") == "failed")) for per in timing.values() for e in per.values())
     log(f"study {STUDY}: {len(jobs)} experiment runs in {wall:.1f} s, {n_failed} failed run(s) → {out / 'report.md'}")
     return StudyResult(out, out / "report.md", study_json, wall, n_failed)
+
+
+def _sensitivity_summary(out: Path) -> dict[str, Any] | None:
+    """What the report's Disagreements section takes from ``<out>/sensitivity/sensitivity.json``
+    (`multilift_mj.studies.li2014_sensitivity`), or None when that has not run (or is unreadable)."""
+    try:
+        s = json.loads((out / "sensitivity" / "sensitivity.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    if not isinstance(s, dict) or s.get("status") != "complete":
+        return None
+    keep = ("seeds", "cells", "error_budget", "wall_time_s")
+    return {**{k: s.get(k) for k in keep}, "folder": "sensitivity/",
+            "readings": [{k: r.get(k) for k in ("name", "factor", "value", "agreement")} for r in s.get("readings", [])]}
 
 
 def _study_head(designs: tuple[str, ...], options: dict[str, Any], exps: tuple[Experiment, ...], wall: float, status: str) -> dict[str, Any]:

@@ -4,7 +4,7 @@
 Figures (``figures/`` of the study folder, headless Agg):
 
     cable_angle_{stability,pos_err,att_err}.png   published | each design, one colour scale
-    stiffness_{stability,pos_err,att_err}.png     each design (no published tables)
+    stiffness_{stability,pos_err,att_err}.png     published | each design, one colour scale
     step_gust_pos_err.png                         payload position error against time
 """
 
@@ -18,44 +18,14 @@ import numpy as np
 
 from multilift_mj import storage
 from multilift_mj.studies.li2014_compare import SUSPECT_CELLS, TABLES, THRESHOLD, _arr, stability_pattern
+from multilift_mj.studies.li2014_findings import findings
+from multilift_mj.studies.li2014_mix import PUBLISHED_RUNS
 
-#: The marker of what a person must write (grep for it).
+#: The marker of text left for a person to write: no report carries it (every statement of the
+#: Disagreements section is generated from a computation or a run; tests grep for it).
 PLACEHOLDER = "TO BE WRITTEN BY A PERSON"
 
-#: What the project measured about the two designs (README "Two controller designs"); written
-#: by people from runs, not generated from this study's numbers. Re-read it against the
-#: tables above whenever the designs change.
-PHYSICS = (
-    "What we measured (written by the developers, not generated; README: *Two controller designs*):",
-    "",
-    "* **anchored**: its formation is built around the *desired* pose, so the stretched cables hold the payload "
-    "with a passive stiffness of ~7.3 kN/m horizontally, ~23 kN·m/rad in roll/pitch and ~9–10 kN·m/rad in yaw at the "
-    "hover equilibrium: 90–300× what the payload PID supplies. Errors stay at centimetres, every run is stable, and "
-    "errors *fall* with cable stiffness. This is why it misses the study's losses at high wind and stiffness: the "
-    "cables, not the middle layer, hold the load.",
-    "* **li2014**: the formation is built around the *measured* state, so nothing passive holds the payload; the "
-    "rule's gains (helicopter crossover = 4 rad/s filters / 3, payload crossover = that / 1.25) hold it with "
-    "m ω_p² ≈ 537 N/m, and the payload PID's rate term is what damps its roll/pitch rocking on the cables "
-    "(README: the rule). It is stable in every cell of the cable-angle study with 0.3–0.4 m mean position error. "
-    "Two disagreements with the study follow from physics we can state. (1) **33° is not unstable here**, in "
-    "either design: with α < α_g = 35° the cable lines meet 7 cm below the CG, which makes the payload an inverted "
-    "pendulum only against cable directions fixed in the world. li2014's formation rotates with the measured "
-    "attitude, so the lines of action move with the body and the cables' moment about the CG is the allocated "
-    "one (gravity acts at the CG); the anchored formation's passive roll/pitch stiffness (~23 kN·m/rad) is 17× "
-    "the W·0.07 m ≈ 1.4 kN·m/rad the geometry takes away. At α = α_g tension differences make no roll/pitch "
-    "moment and the sign of that coupling flips below it; an allocation that leans on it (a linearised or "
-    "pseudo-inverse null space) becomes singular there — our cone allocator solves the equality exactly and "
-    "does not; that the study's losses at 33° come from its allocation is a hypothesis, not a measurement. "
-    "(2) **Errors grow little with wind here** (0.30 → 0.39 m from 2 to 20 m/s at 37°; published 0.20 → 0.69 m "
-    "from 2 to 12 m/s, losses beyond): the turbulence intensity is the SPEC's fixed W20 = 15 m/s at every "
-    "wind, so only the mean drag and the gusts' frequency grow with V, and the integrator takes the drag; "
-    "the container's aerodynamic coefficients are our engineering estimate (README), and its destabilising "
-    "yaw moment, which grows with V², is likely larger in the measured CONEX data the study used.",
-    "",
-    f"<!-- {PLACEHOLDER}: cell-by-cell arguments for the table above, checked by runs. -->",
-)
 _STEMS = {"stability_mean": "stability", "mean_pos_err_m_mean": "pos_err", "mean_att_err_deg_mean": "att_err"}
-_COL_LABELS = {"cable.youngs_modulus_mpa": "E (MPa)", "cable.angle_deg": "α (°)"}
 
 
 def _short(v: float, digits: int = 4) -> str:
@@ -111,86 +81,107 @@ def _timing(doc: dict[str, Any], head: dict[str, Any]) -> list[str]:
     ]
 
 
-def _cable_summary(ca: dict[str, Any]) -> list[str]:
-    rows = []
-    for d, mine in ca["designs"].items():
-        ag = mine["agreement"]
-        st = ag["stability"]
-        cells = [d, f"{_num(st['fraction'], '{:.2f}')} ({st['agree']}/{st['compared']})",
-                 f"{st['ours_unstable_published_stable']} / {st['ours_stable_published_unstable']}"]  # fmt: skip
+def _summary(st: dict[str, Any]) -> list[str]:
+    pm = st["published_mix"]["totals"]
+    rows = [["published", "—", "—", "—", "—", "—", "—", f"{pm['stable']} / {pm['slack']} / {pm['lost']}"]]
+    for d, mine in st["designs"].items():
+        ag, tot = mine["agreement"], mine["mix_totals"]
+        s = ag["stability"]
+        cells = [d, f"{_num(s['fraction'], '{:.2f}')} ({s['agree']}/{s['compared']})",
+                 f"{s['ours_unstable_published_stable']} / {s['ours_stable_published_unstable']}"]  # fmt: skip
         for metric in ("mean_pos_err_m", "mean_att_err_deg"):
             for part in ("all_cells", "both_stable"):
-                s = ag[metric][part]
-                cells.append(f"{_num(s['median'], '{:.3g}')} / {_num(s['geometric_mean'], '{:.3g}')} / {_num(s['within_2x'], '{:.2f}')} (n {s['n']})")
-        rows.append(cells)
-    return _table(["design", "stability pattern agrees", "we unstable only / published unstable only",
-                   "pos. err. ratio, all cells", "pos. err. ratio, both stable", "att. err. ratio, all cells", "att. err. ratio, both stable"], rows)  # fmt: skip
+                x = ag[metric][part]
+                cells.append(f"{_num(x['median'], '{:.3g}')} / {_num(x['geometric_mean'], '{:.3g}')} / {_num(x['within_2x'], '{:.2f}')} (n {x['n']})")
+        rows.append(cells + [f"{tot['stable']} / {tot['slack']} / {tot['lost']}"])
+    return _table(["design", "stability pattern agrees", "we unstable only / published unstable only", "pos. err. ratio, all cells",
+                   "pos. err. ratio, both stable", "att. err. ratio, all cells", "att. err. ratio, both stable",
+                   "runs stable / slack / lost"], rows)  # fmt: skip
 
 
-def _cable_angle(ca: dict[str, Any], figures: dict[str, str]) -> list[str]:
-    designs = list(ca["designs"])
-    rows, cols = ca["rows_wind_speed_mps"], ca["columns_cable_angle_deg"]
-    seeds = {d: m.get("seeds") for d, m in ca["designs"].items()}
-    out = [
-        "## Cable-angle Monte Carlo (published: Figures 5.4–5.6)",
+def _mix_table(st: dict[str, Any], designs: list[str]) -> list[str]:
+    rows, cols = st["rows_wind_speed_mps"], st["columns"]
+    pm = st["published_mix"]
+    form = pm["std_form"]
+    check = pm["lost_matches_error_mean"]
+    table = [[_g(v), *(" / ".join([pm["mix"][i][j] or "?"] + [st["designs"][d]["mix"][i][j] or "—" for d in designs]) for j in range(len(cols)))]
+             for i, v in enumerate(rows)]  # fmt: skip
+    return [
         "",
-        f"Published: means over 20 seeds; ours: means over {', '.join(f'{_num(s)} ({d})' for d, s in seeds.items())} seeds per cell. "
+        "### Run mix (stable/slack/lost runs)",
+        "",
+        f"Cells: published / {' / '.join(designs)}. The published mix is decoded from the cell's mean and standard deviation over "
+        f"{PUBLISHED_RUNS} runs (`multilift_mj.studies.li2014_mix`: codes 0 / 0.5 / 1, exhaustive over the mixes): with the "
+        f"{form['form']} standard deviation every cell decodes to exactly one mix ({form['decoded']['sample']} of {form['cells']} "
+        f"cells with the sample form, {form['decoded']['population']} with the population form); its lost runs reproduce the "
+        f"1000s of the published position-error mean in {check['cells']} of {check['of']} cells. Ours are counted from the runs.",
+        "",
+        *_table(["V (m/s)", *(_col(st, c) for c in cols)], table),
+    ]
+
+
+def _col(st: dict[str, Any], c: Any) -> str:
+    return f"{_g(c)}°" if st["column_key"] == "cable.angle_deg" else _g(c)
+
+
+def _study(st: dict[str, Any], figures: dict[str, str], title: str) -> list[str]:
+    designs = list(st["designs"])
+    rows, cols = st["rows_wind_speed_mps"], st["columns"]
+    seeds = {d: m.get("seeds") for d, m in st["designs"].items()}
+    out = [
+        f"## {title}",
+        "",
+        f"Rows: wind speed V (m/s); columns: {st['column_label']}. Published: means over {PUBLISHED_RUNS} runs; ours: means over "
+        f"{', '.join(f'{_num(s)} ({d})' for d, s in seeds.items()) or 'no'} seeds per cell. "
         f"A cell is *unstable* when its mean stability code is ≥ {THRESHOLD:g}. Our error means count an unstable run "
         "(code 1) as 1000, the published convention. Ratios are ours / published; each summary gives median / geometric "
         "mean / fraction within a factor of 2, over all cells and over the cells both call stable. — marks a cell we did not run.",
         "",
-        *_cable_summary(ca),
+        *_summary(st),
     ]
     for key, _metric, label, unit, fmt in TABLES:
-        pub = _arr(ca["published"][key])
-        mine = {d: _arr(ca["designs"][d][key]) for d in designs}
+        pub = _arr(st["published"][key])
+        mine = {d: _arr(st["designs"][d][key]) for d in designs}
         pat = stability_pattern(pub)
-        notes = []
         table_rows = []
         for i, v in enumerate(rows):
             cells = [_g(v)]
             for j, a in enumerate(cols):
-                parts = [_num(pub[i, j], fmt) + ("†" if (key, v, a) in SUSPECT_CELLS else "")]
+                suspect = st["column_key"] == "cable.angle_deg" and (key, v, a) in SUSPECT_CELLS
+                parts = [_num(pub[i, j], fmt) + ("†" if suspect else "")]
                 for d in designs:
-                    mark = ""
-                    if key == "stability_mean" and math.isfinite(mine[d][i, j]) and stability_pattern(mine[d][i : i + 1, j : j + 1])[0, 0] != pat[i, j]:
-                        mark = "*"
-                    parts.append(_num(mine[d][i, j], fmt) + mark)
+                    flip = key == "stability_mean" and math.isfinite(mine[d][i, j]) and stability_pattern(mine[d][i : i + 1, j : j + 1])[0, 0] != pat[i, j]
+                    parts.append(_num(mine[d][i, j], fmt) + ("*" if flip else ""))
                 cells.append(" / ".join(parts))
             table_rows.append(cells)
-        for (k, v, a), why in SUSPECT_CELLS.items():
-            if k == key:
-                notes.append(f"† V = {v} m/s, α = {a}°: {why}.")
-        title = f"{label} ({unit})" if unit else label
-        out += ["", f"### {title[0].upper() + title[1:]}", "", f"Cells: published / {' / '.join(designs)}"
+        notes = [f"† V = {v} m/s, α = {a}°: {why}." for (k, v, a), why in SUSPECT_CELLS.items() if k == key and st["column_key"] == "cable.angle_deg"]
+        title_t = f"{label} ({unit})" if unit else label
+        out += ["", f"### {title_t[0].upper() + title_t[1:]}", "", f"Cells: published / {' / '.join(designs)}"
                 + (f"; * marks a design whose pattern (≥ {THRESHOLD:g}: unstable) is not the published one." if key == "stability_mean" else ".")]  # fmt: skip
-        out += ["", *_table(["V (m/s)", *(f"{_g(a)}°" for a in cols)], table_rows)]
-        if key != "stability_mean":
-            ratios = {d: _arr(ca["designs"][d]["agreement"][_metric]["ratios"]) for d in designs}
+        out += ["", *_table(["V (m/s)", *(_col(st, a) for a in cols)], table_rows)]
+        if key == "stability_mean":
+            out += _mix_table(st, designs)
+        else:
+            ratios = {d: _arr(st["designs"][d]["agreement"][_metric]["ratios"]) for d in designs}
             ratio_rows = [[_g(v), *(" / ".join(_num(ratios[d][i, j], "{:.3g}") for d in designs) for j in range(len(cols)))] for i, v in enumerate(rows)]
-            out += ["", f"Ours / published ({' / '.join(designs)}):", "", *_table(["V (m/s)", *(f"{_g(a)}°" for a in cols)], ratio_rows)]
+            out += ["", f"Ours / published ({' / '.join(designs)}):", "", *_table(["V (m/s)", *(_col(st, a) for a in cols)], ratio_rows)]
         out += ["", *notes] if notes else []
         if key in figures:
             out += ["", f"![{label}: published and ours]({figures[key]})"]
     return out
 
 
-def _stiffness(st: dict[str, Any], figures: dict[str, str]) -> list[str]:
-    designs = list(st["designs"])
-    out = ["## Stiffness Monte Carlo (published tables not provided: ours only)", ""]
-    if not designs:
-        return out
-    first = st["designs"][designs[0]]
-    col_label = _COL_LABELS.get(first["col_keys"][0], first["col_keys"][0]) if len(first["col_keys"]) == 1 else ", ".join(first["col_keys"])
-    out.append(f"Rows: wind speed V (m/s); columns: {col_label}; cells: {' / '.join(designs)} (means; each sweep folder's "
-               "tables.md has the standard deviations). Unstable runs count as 1000 in the error means.")  # fmt: skip
-    for key, _metric, label, unit, fmt in TABLES:
-        mine = {d: _arr(st["designs"][d][key]) for d in designs}
-        rows = [[_g(v), *(" / ".join(_num(mine[d][i, j], fmt) for d in designs) for j in range(len(first["columns"])))] for i, v in enumerate(first["rows"])]
-        title = f"{label} ({unit})" if unit else label
-        out += ["", f"### {title[0].upper() + title[1:]}", "", *_table(["V (m/s)", *(", ".join(_g(x) for x in c) for c in first["columns"])], rows)]
-        if key in figures:
-            out += ["", f"![{label}, stiffness sweep]({figures[key]})"]
+def _column_check(cc: dict[str, Any] | None) -> list[str]:
+    if not cc:
+        return []
+    e, a = cc["stiffness_column_mpa"], cc["cable_angle_column_deg"]
+    out = ["## The same case twice: the stiffness study's 15 GPa column and the cable-angle study's 37° column", "",
+           f"Both studies fly E = {e} MPa at α = {a}° (Tables A.3, A.4). Published: " + "; ".join(
+               f"{label} equal in {cc['published'][key]['rows_equal']} of {cc['published'][key]['rows']} rows" for key, _m, label, *_ in TABLES) + "."]  # fmt: skip
+    for d, per in cc["designs"].items():
+        out.append(f"Ours ({d}; the two sweeps draw other seeds, so they differ by seed noise): " + "; ".join(
+            f"{label} largest |difference| {_num(per[key]['max_abs_diff'], '{:.3g}')} over {per[key]['rows_compared']} rows"
+            for key, _m, label, *_ in TABLES) + ".")  # fmt: skip
     return out
 
 
@@ -244,32 +235,21 @@ def _runs(runs: dict[str, Any], designs: Sequence[str], figure: str | None) -> l
     return out
 
 
-def _disagreements(rows: list[dict[str, Any]]) -> list[str]:
+def _disagreements(doc: dict[str, Any]) -> list[str]:
+    rows = doc["disagreements"]
     out = [
         "## Disagreements and their physics",
         "",
-        "The largest disagreements, found automatically: per design every cable-angle cell whose stability pattern is not the "
+        "The largest disagreements, found automatically: per study and design every cell whose stability pattern is not the "
         "published one (largest |Δ| first, at most ten), the error cells more than a factor of 2 from the published value "
         "(furthest first, at most ten per table), and the transport checks that do not hold.",
         "",
     ]
-    table = [
-        [
-            r["design"],
-            r["what"],
-            _num(r["wind_speed_mps"]),
-            _num(r["cable_angle_deg"]),
-            _published(r["published"], r.get("published_reads")),
-            _num(r["ours"]),
-            r["measure"],
-        ]
-        for r in rows
-    ]
-    out += _table(["design", "what", "V (m/s)", "α (°)", "published", "ours", "measure"], table) if table else ["None found."]
-    out += [
-        "",
-        *PHYSICS,
-    ]
+    table = [[r["design"], r["study"], r["what"], _num(r["wind_speed_mps"]), (f"{r['column_label']} = {_g(r['column'])}" if r["column"] is not None else "—"),
+              _published(r["published"], r.get("published_reads")), _num(r["ours"]), r["measure"]] for r in rows]  # fmt: skip
+    out += _table(["design", "study", "what", "V (m/s)", "cell", "published", "ours", "measure"], table) if table else ["None found."]
+    out += ["", "What the study computes and measures about them (each statement names the computation or the runs it "
+            "comes from; what no computation or run here measures is marked *hypothesis*):", "", *findings(doc)]
     return out
 
 
@@ -278,8 +258,9 @@ def _figures_of(figures: dict[str, str], experiment: str) -> dict[str, str]:
 
 
 def report_markdown(head: dict[str, Any], doc: dict[str, Any], figures: dict[str, str]) -> str:
-    """report.md: header, timing, the cable-angle comparison, the stiffness tables, the
-    transports and the step gust, the disagreements. `figures`: key (see `write_figures`)
+    """report.md: header, timing, both published Monte Carlo studies cell by cell (means, run
+    mixes, agreement), the 15 GPa / 37° column check, the transports and the step gust, the
+    disagreements with the computations and runs behind each statement. `figures`: key (see `write_figures`)
     → path relative to the study folder."""
     designs = head["designs"]
     out = [
@@ -297,12 +278,13 @@ def report_markdown(head: dict[str, Any], doc: dict[str, Any], figures: dict[str
         out += ["", "> **Note**: the li2014 and anchored designs gave identical numbers in every experiment: this version may not "
                 "yet build the li2014 design from `control.design` (both ran the same controller)."]  # fmt: skip
     out += ["", *_timing(doc, head)]
-    if "cable_angle" in doc:
-        out += ["", *_cable_angle(doc["cable_angle"], _figures_of(figures, "cable_angle"))]
-    if "stiffness" in doc:
-        out += ["", *_stiffness(doc["stiffness"], _figures_of(figures, "stiffness"))]
+    titles = {"cable_angle": "Cable-angle Monte Carlo (published: Figures 5.4–5.6)", "stiffness": "Stiffness Monte Carlo (published: Figures 5.8–5.10)"}
+    for exp, title in titles.items():
+        if exp in doc:
+            out += ["", *_study(doc[exp], _figures_of(figures, exp), title)]
+    out += ["", *_column_check(doc.get("column_check"))]
     out += _runs(doc["runs"], designs, figures.get("step_gust"))
-    out += ["", *_disagreements(doc["disagreements"])]
+    out += ["", *_disagreements(doc)]
     out += ["", "## Published notes", "", *(f"- {n}" for n in doc.get("published_notes", []))]
     return "\n".join(out) + "\n"
 
@@ -379,22 +361,15 @@ def write_figures(fig_dir: Path, doc: dict[str, Any]) -> dict[str, Path]:
     """The study's figures; keys "cable_angle:<table key>", "stiffness:<table key>", "step_gust"."""
     fig_dir.mkdir(parents=True, exist_ok=True)
     out: dict[str, Path] = {}
-    ca = doc.get("cable_angle")
     for key, _metric, label, unit, fmt in TABLES:
         log = key != "stability_mean"
         lab = f"{label} ({unit})" if unit else label
-        if ca and ca["designs"]:
-            panels = [("published", _arr(ca["published"][key]))] + [(d, _arr(m[key])) for d, m in ca["designs"].items()]
-            out[f"cable_angle:{key}"] = _heatmaps(fig_dir / f"cable_angle_{_STEMS[key]}.png", panels, ca["rows_wind_speed_mps"],
-                                                  ca["columns_cable_angle_deg"], lab, log, "α (°)")  # fmt: skip
-        st = doc.get("stiffness")
-        if st and st["designs"]:
-            first = next(iter(st["designs"].values()))
-            cols = [c[0] if len(c) == 1 else ",".join(map(_g, c)) for c in first["columns"]]
-            panels = [(d, _arr(m[key])) for d, m in st["designs"].items()]
-            xlabel = _COL_LABELS.get(first["col_keys"][0], "") if len(first["col_keys"]) == 1 else ""
-            out[f"stiffness:{key}"] = _heatmaps(fig_dir / f"stiffness_{_STEMS[key]}.png", panels, first["rows"], cols, lab,
-                                                log, xlabel)  # fmt: skip
+        for exp in ("cable_angle", "stiffness"):
+            st = doc.get(exp)
+            if st and st["designs"]:
+                panels = [("published", _arr(st["published"][key]))] + [(d, _arr(m[key])) for d, m in st["designs"].items()]
+                out[f"{exp}:{key}"] = _heatmaps(fig_dir / f"{exp}_{_STEMS[key]}.png", panels, st["rows_wind_speed_mps"], st["columns"], lab, log,
+                                                st["column_label"])  # fmt: skip
     gust = _step_gust_figure(fig_dir / "step_gust_pos_err.png", doc.get("runs", {}))
     if gust is not None:
         out["step_gust"] = gust
