@@ -88,6 +88,11 @@ class CableConfig:
     diameter_mm: float = 6.4
     #: Absent (nan) = SPEC §2.2 formula c = 2·1.2·sqrt(k·m/4).
     damping_ns_per_m: float = math.nan
+    #: The cable force angle α_i from the payload's −z axis (Li 2014, eq 5.23). Table A.3 labels
+    #: its "33 to 39" row "Cable Angle, α_g,i", the attachment angle; the text (Sec. 5.2.1: "the
+    #: cable angle is ranged from 33 degrees to 39 degrees … α_g,i is equal to 35 degrees") and
+    #: Table A.4 ("Cable Angle, α_g,i 37" with "cable force angle (α_i) is constrained at 37
+    #: degrees") make it α_i; α_g is fixed by the attachments (Table A.2: 35.0°). Read as α_i.
     angle_deg: float = 37.0
 
     def area_m2(self) -> float:

@@ -43,12 +43,26 @@ Differentiating f column by column::
     ∂f/∂θ = T [ −cφ cθ cψ,          −cφ cθ sψ,           cφ sθ ]ᵀ
     ∂f/∂T =   [ −(cφ sθ cψ + sφ sψ), −(cφ sθ sψ − sφ cψ), −cφ cθ ]ᵀ
 
-so L = [∂f/∂φ  ∂f/∂θ  ∂f/∂T] (rows: N, E, D). Issue 15 reports two faults in the matrix as
-printed in the thesis (not available to this project, so the derivation above is the
-reference): a typo in row 2, column 1 — the derivative of the east component with respect
-to φ is T(sφ sθ sψ + cφ cψ) — and a 0 where the filtered thrust belongs: every entry of the
-two angle columns carries the factor T_c (the down-row entries T sφ cθ and T cφ sθ vanish
-only at level attitude). A test checks L against a finite-difference Jacobian of f.
+so L = [∂f/∂φ  ∂f/∂θ  ∂f/∂T] (rows: N, E, D).
+
+What the source prints (Li 2014, ``/work/shared/source/li2014_thesis.txt``, Sec. 5.1.1) and
+the reading taken here:
+
+* **eq 5.6** as printed is ``[φ_cmd, θ_cmd, T_cmd] = L⁻¹ C(s) + [φ_c, θ_c, 0]``: the angles are
+  incremental, the thrust is not (T_cmd = (L⁻¹C)₃ alone). Read literally that commands zero
+  thrust whenever the errors are zero (C = 0 in a steady hover), so a hovering helicopter
+  would fall; C (eq 5.8) holds only error terms, no weight or cable-force feed-forward that
+  could make (L⁻¹C)₃ the whole thrust. The code takes **T_cmd = T_c + (L⁻¹C)₃**, the
+  increment on the filtered thrust, like the two angle rows: the only reading under which
+  the printed law hovers, and the one that makes eq 5.6 one Newton step of the inversion
+  (above). This is a reading, not what is printed.
+* **eq 5.7** as printed carries T_c in *every* entry of the two angle columns (rows 1–3;
+  the down row's T_c Sφ Cθ and T_c Cφ Sθ included), as the derivation gives; it is not
+  where the printed "0" is (an earlier version of this docstring, written without the
+  source, said it was). Row 2, column 1 is printed ``−T_c(−Sφ Sθ Sψ − Cθ Cψ`` (a bracket
+  unclosed and Cθ where the derivative has Cφ): the code takes the derivative,
+  T(sφ sθ sψ + cφ cψ). Every other entry is the derivative as printed. A test checks L
+  against a finite-difference Jacobian of f.
 
 The three columns are mutually orthogonal (in heading axes f' = −T(cφ sθ, −sφ, cφ cθ) and
 the columns are T(sφ sθ, cφ, sφ cθ), −T cφ(cθ, 0, −sθ), −(cφ sθ, −sφ, cφ cθ)), with norms T,

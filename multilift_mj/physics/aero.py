@@ -429,6 +429,12 @@ def helicopter_drag_ned(
 ) -> np.ndarray:
     """Helicopter fuselage drag −½ρ f_e |v_a| v_a (SPEC §2.3), vectorised.
 
+    Li 2014, eq 5.1, prints the drag as −½ρ f_e v_a [ṅ, ė, ḋ]ᵀ: the scalar airspeed v_a times
+    the velocity over the *ground* (ṅ, ė, ḋ). That reading has the drag vanish at hover in a
+    wind (ground velocity 0) and point against the ground track rather than the airflow. The
+    code takes the velocity relative to the air in both places, |v_a| v_a with
+    v_a = v − wind (SPEC §2.3), the usual quadratic drag; in calm air the two readings agree.
+
     Args:
         v_air_ned: (..., 3) NED, m/s — helicopter velocity relative to the air.
         rho: air density, kg/m³.

@@ -136,6 +136,12 @@ def dryden_scales(altitude_m: float, W20_mps: float) -> DrydenScales:
         Scale lengths in metres and intensities in m/s:
         L_w = h, L_u = L_v = h / (0.177 + 0.000823 h)^1.2,
         σ_w = 0.1 W20, σ_u = σ_v = σ_w / (0.177 + 0.000823 h)^0.4 (h in ft inside).
+
+    Li 2014, eq 5.21, prints α_u = α_v = 1 / (0.177 + 0.000823 h)^0.4, without σ_w: read
+    literally a pure number (1.89 at the study's 10 m hover, 1 at 1000 ft) whatever W20 is. MIL-F-8785C, which
+    the source cites for the model, gives that expression as the *ratio* σ_u/σ_w; the code
+    takes σ_u = σ_w / (0.177 + 0.000823 h)^0.4 (2.83 m/s at h = 10 m, W20 = 15 m/s, Table
+    A.3's value), the only reading under which W20 sets the horizontal gusts.
     """
     if not math.isfinite(altitude_m):
         raise ValueError(f"altitude_m must be finite, got {altitude_m!r}")
