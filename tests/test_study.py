@@ -170,15 +170,23 @@ def test_tiny_study_writes_every_published_cell_beside_ours(tiny):
         assert comp["min_separation_m"]["ratio"] == pytest.approx(s["min_separation_m"] / entry["published"]["min_separation_m_about"])
         assert f"## {exp}: published vs ours" in text
         assert (tiny.out_dir / exp / "anchored" / "summary.json").is_file()
-    assert "step_gust_4heli (no published numbers" in text and "Stiffness Monte Carlo" in text
+    assert "step_gust_4heli (no published numbers" in text and "Stiffness Monte Carlo (published: Figures 5.8–5.10)" in text
     # timing: per experiment and in total
     assert doc["wall_time_s"] > 0 and "Total wall time" in text
     for exp in li2014.EXPERIMENT_NAMES:
         assert doc["experiments"][exp]["anchored"]["wall_s"] > 0
         assert doc["timing"][exp]["wall_s"] > 0
-    # the disagreements section: a table written for us, a paragraph left to a person
-    assert "## Disagreements and their physics" in text and text.count(PLACEHOLDER) == 1 and "What we measured" in text
-    for name in ("cable_angle_stability", "cable_angle_pos_err", "cable_angle_att_err", "stiffness_stability", "step_gust_pos_err"):
+    # the disagreements section: the table and statements generated from named computations, no placeholder
+    assert "## Disagreements and their physics" in text and PLACEHOLDER not in text and "<!--" not in text
+    assert "li2014_physics.stiffness_table" in text and "li2014_physics.allocation_conditioning" in text
+    # both published studies, with their decoded mixes: 0.4185 (34°, 2 m/s), 0.0861 and 0.3426 (1 and 30 GPa, 2 m/s)
+    assert "0.4185 / —" in text and "0.0861 / —" in text and "0.3426 / —" in text
+    assert text.count("### Run mix (stable/slack/lost runs)") == 2 and "| 2 | 0/0/20 / — | 20/0/0 / — | 20/0/0 / " in text
+    st = doc["stiffness"]
+    assert st["published_mix"]["mix"][0][6] == "0/0/20" and st["designs"]["anchored"]["mix"][0][4] in ("1/0/0", "0/1/0", "0/0/1")
+    assert st["designs"]["anchored"]["agreement"]["stability"]["compared"] == 1
+    assert "The same case twice" in text and doc["column_check"]["published"]["stability_mean"] == {"rows_equal": 10, "rows": 10}
+    for name in ("cable_angle_stability", "cable_angle_pos_err", "cable_angle_att_err", "stiffness_stability", "stiffness_pos_err", "step_gust_pos_err"):
         assert (tiny.out_dir / "figures" / f"{name}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 

@@ -56,7 +56,9 @@ def mix_moments(mix: Mix, form: str = "sample") -> tuple[float, float]:
     return mean, (math.sqrt(max(ss, 0.0) / dof) if dof > 0 else 0.0)
 
 
-def fitting_mixes(mean: float, std: float, n: int = PUBLISHED_RUNS, form: str = "sample", tol: float = TOLERANCE) -> list[Mix]:
+def fitting_mixes(
+    mean: float, std: float, n: int = PUBLISHED_RUNS, form: str = "sample", tol: float = TOLERANCE
+) -> list[Mix]:
     """Every mix of n runs whose mean and std (`form`) are within `tol` of the given ones."""
     if form not in FORMS:
         raise ValueError(f"form must be one of {FORMS}, got {form!r}")
@@ -78,19 +80,31 @@ def decode_mix(mean: float, std: float, n: int = PUBLISHED_RUNS, form: str = "sa
     return fits[0] if len(fits) == 1 else None
 
 
-def decode_table(mean: Any, std: Any, n: int = PUBLISHED_RUNS, form: str = "sample") -> list[list[Mix | None]]:
+def decode_table(
+    mean: Any, std: Any, n: int = PUBLISHED_RUNS, form: str = "sample"
+) -> list[list[Mix | None]]:
     """`decode_mix` cell by cell of two equally shaped tables."""
     m, s = np.asarray(mean, dtype=float), np.asarray(std, dtype=float)
-    return [[decode_mix(float(m[i, j]), float(s[i, j]), n, form) for j in range(m.shape[1])] for i in range(m.shape[0])]
+    return [
+        [decode_mix(float(m[i, j]), float(s[i, j]), n, form) for j in range(m.shape[1])]
+        for i in range(m.shape[0])
+    ]
 
 
 def std_form(tables: list[tuple[Any, Any]], n: int = PUBLISHED_RUNS) -> dict[str, Any]:
     """For each std form, how many cells of the (mean, std) tables decode to exactly one mix,
     and the form that decodes them all ("sample", "population", "both" or None)."""
     cells = sum(int(np.asarray(m).size) for m, _ in tables)
-    fits = {f: sum(x is not None for m, s in tables for row in decode_table(m, s, n, f) for x in row) for f in FORMS}
+    fits = {
+        f: sum(x is not None for m, s in tables for row in decode_table(m, s, n, f) for x in row)
+        for f in FORMS
+    }
     full = [f for f in FORMS if fits[f] == cells]
-    return {"cells": cells, "decoded": fits, "form": "both" if len(full) == 2 else (full[0] if full else None)}
+    return {
+        "cells": cells,
+        "decoded": fits,
+        "form": "both" if len(full) == 2 else (full[0] if full else None),
+    }
 
 
 def mix_counts(codes: Any) -> Mix:
@@ -106,5 +120,10 @@ def mix_totals(mixes: list[list[Mix | None]]) -> dict[str, int]:
     """Runs stable / slack / lost summed over the decoded cells, and the cells not decoded."""
     flat = [x for row in mixes for x in row]
     got = [x for x in flat if x is not None]
-    return {"stable": sum(x.stable for x in got), "slack": sum(x.slack for x in got), "lost": sum(x.lost for x in got),
-            "cells": len(got), "undecoded_cells": len(flat) - len(got)}  # fmt: skip
+    return {
+        "stable": sum(x.stable for x in got),
+        "slack": sum(x.slack for x in got),
+        "lost": sum(x.lost for x in got),
+        "cells": len(got),
+        "undecoded_cells": len(flat) - len(got),
+    }

@@ -51,7 +51,9 @@ N_CABLES = 4
 AXES = {"roll": np.array([1.0, 0.0, 0.0]), "pitch": np.array([0.0, 1.0, 0.0])}
 
 
-def hover_case(alpha_deg: float, n: int = N_CABLES, mass_kg: float = MASS_KG) -> tuple[np.ndarray, np.ndarray, float]:
+def hover_case(
+    alpha_deg: float, n: int = N_CABLES, mass_kg: float = MASS_KG
+) -> tuple[np.ndarray, np.ndarray, float]:
     """(g (n, 3), F (n, 3), T): attachments, cable forces on the payload and the tension, body FRD."""
     g = attachment_points(n, "conex")
     a = math.radians(alpha_deg)
@@ -87,7 +89,9 @@ def static_stiffness(g: np.ndarray, f: np.ndarray, axis: str, directions: str) -
 def moment_fd(g: np.ndarray, f: np.ndarray, axis: str, directions: str, h: float = 1e-6) -> float:
     """−dM/dφ by a central difference of `cable_moment` (the check of `static_stiffness`)."""
     e = AXES[axis]
-    return float(-(e @ (cable_moment(g, f, axis, h, directions) - cable_moment(g, f, axis, -h, directions))) / (2 * h))
+    return float(
+        -(e @ (cable_moment(g, f, axis, h, directions) - cable_moment(g, f, axis, -h, directions))) / (2 * h)
+    )
 
 
 def attachment_angle_deg(g: np.ndarray) -> float:
@@ -113,8 +117,10 @@ def allocation_conditioning(alpha_deg: float) -> dict[str, float]:
     tangent /= np.linalg.norm(tangent, axis=1, keepdims=True)
     radial = np.cross(g, u)[:, :2].T
     cone = np.hstack([radial, np.cross(g, tangent)[:, :2].T])
-    return {"radial_tension_only_m": float(np.linalg.svd(radial, compute_uv=False).min()),
-            "cone_tension_and_azimuth_m": float(np.linalg.svd(cone, compute_uv=False).min())}  # fmt: skip
+    return {
+        "radial_tension_only_m": float(np.linalg.svd(radial, compute_uv=False).min()),
+        "cone_tension_and_azimuth_m": float(np.linalg.svd(cone, compute_uv=False).min()),
+    }
 
 
 def stiffness_table(angles_deg: Sequence[float]) -> list[dict[str, Any]]:
@@ -123,7 +129,11 @@ def stiffness_table(angles_deg: Sequence[float]) -> list[dict[str, Any]]:
     for a in angles_deg:
         g, f, _ = hover_case(float(a))
         h, wh = vertex_term(float(a))
-        row: dict[str, Any] = {"cable_angle_deg": float(a), "vertex_below_cg_m": h, "vertex_term_Nm_per_rad": wh}
+        row: dict[str, Any] = {
+            "cable_angle_deg": float(a),
+            "vertex_below_cg_m": h,
+            "vertex_term_Nm_per_rad": wh,
+        }
         for axis in AXES:
             for d in ("world", "body"):
                 row[f"{axis}_{d}_fixed_Nm_per_rad"] = static_stiffness(g, f, axis, d)
@@ -132,12 +142,20 @@ def stiffness_table(angles_deg: Sequence[float]) -> list[dict[str, Any]]:
     return rows
 
 
-def gust_force_std(wind_speeds_mps: Sequence[float], altitude_m: float = 10.0, W20_mps: float = 15.0, cx: float = 1.05) -> list[dict[str, float]]:
+def gust_force_std(
+    wind_speeds_mps: Sequence[float], altitude_m: float = 10.0, W20_mps: float = 15.0, cx: float = 1.05
+) -> list[dict[str, float]]:
     """Per mean wind V: σ_u (eq 5.21 read as MIL-F-8785C, `physics.wind.dryden_scales`) and the
     std of the along-wind drag force linearised about the mean, ρ S C_X V σ_u (N): the gust
     force grows with V·u′. C_X = 1.05 is the shipped table's face-on value (`physics.aero.C_FACE`)."""
     from multilift_mj.physics.wind import dryden_scales
 
     s = dryden_scales(altitude_m, W20_mps)
-    return [{"wind_speed_mps": float(v), "sigma_u_mps": s.sigma_u, "gust_force_std_N": AIR_DENSITY * CONTAINER_REF_AREA_M2 * cx * float(v) * s.sigma_u}
-            for v in wind_speeds_mps]  # fmt: skip
+    return [
+        {
+            "wind_speed_mps": float(v),
+            "sigma_u_mps": s.sigma_u,
+            "gust_force_std_N": AIR_DENSITY * CONTAINER_REF_AREA_M2 * cx * float(v) * s.sigma_u,
+        }
+        for v in wind_speeds_mps
+    ]
