@@ -381,8 +381,10 @@ def cmd_study(a: argparse.Namespace) -> int:
             raise UsageError(f"--grid {text!r}: expected EXPERIMENT:KEY=V1,V2,…")
         key, values = parse_grid_arg(rest)
         grids.setdefault(exp, {})[key] = values
-    if a.sensitivity:
-        return _study_sensitivity(a, grids)
+    if a.sensitivity:  # studies/li2014_sensitivity.py; --grid replaces its cells
+        from multilift_mj.studies.li2014_sensitivity import run_from_cli
+
+        return run_from_cli(a.out, a.seeds, a.workers, a.scheduler, _overrides(a.set), grids)
     res = li2014.run_study(
         Path(a.out) if a.out else None,
         designs=designs,
@@ -395,22 +397,6 @@ def cmd_study(a: argparse.Namespace) -> int:
     )
     print(f"study {li2014.STUDY}: {res.wall_s:.0f} s, {res.n_failed} failed run(s); wrote {res.report} and {res.study_json}")
     return 1 if res.n_failed else 0  # everything is written; scripts can still notice failures
-
-
-def _study_sensitivity(a: argparse.Namespace, grids: dict[str, dict[str, list]]) -> int:
-    """`multilift study li2014 --sensitivity` (studies/li2014_sensitivity.py); --grid reduces its cells."""
-    from multilift_mj.studies import li2014, li2014_sensitivity as sens
-
-    out = Path(a.out) if a.out else li2014.DEFAULT_OUT
-    unknown = [exp for exp in grids if exp not in sens.CELLS]
-    if unknown:
-        raise UsageError(f"--grid {unknown[0]}: --sensitivity runs only {', '.join(sens.CELLS)}")
-    cells = {exp: {**sens.CELLS[exp], **grids[exp]} if exp in grids else sens.CELLS[exp] for exp in sens.CELLS}
-    doc = sens.run_sensitivity(out, seeds=a.seeds or sens.DEFAULT_SEEDS, workers=a.workers, scheduler=a.scheduler, overrides=_overrides(a.set),
-                               cells=cells, progress=True)  # fmt: skip
-    n_failed = sum(m["n_failed"] for r in doc["readings"] for m in r["studies"].values())
-    print(f"study {li2014.STUDY} --sensitivity: {doc['wall_time_s']:.0f} s, {n_failed} failed run(s); wrote {out / 'sensitivity' / 'sensitivity.md'}")
-    return 1 if n_failed else 0
 
 
 def cmd_bench(a: argparse.Namespace) -> int:
@@ -561,8 +547,8 @@ def _register_study(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--no-plots", action="store_true", help="skip the plots of the single runs")
     p.add_argument("--out", help="study folder; run again with the same options to resume (default ./renders/studies/li2014/)")
     p.add_argument("--grid", action="append", help=argparse.SUPPRESS)  # EXPERIMENT:KEY=V1,V2: a reduced study (tests)
-    p.add_argument("--sensitivity", action="store_true", help="instead: the li2014 design over the readings the source leaves open, "
-                   "on a subset of cells, into OUT/sensitivity/ (docs/li2014-study.md; default --seeds 2)")  # fmt: skip
+    p.add_argument("--sensitivity", action="store_true", help="instead: the li2014 design over the readings the source leaves open, on a "
+                   "subset of cells, into OUT/sensitivity/ (docs/li2014-study.md; default --seeds 2)")  # fmt: skip
     p.set_defaults(func=cmd_study)
 
 

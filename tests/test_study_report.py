@@ -35,7 +35,6 @@ from multilift_mj.studies.li2014_sensitivity import (
     write_moment_scaled_table,
 )
 
-
 # --------------------------------------------------------------------------- run mixes
 
 
@@ -284,3 +283,22 @@ def test_moment_scaled_tables_scale_only_the_moments(tmp_path):
         t = ContainerAero.from_csv(write_moment_scaled_table(tmp_path / f"x{s:g}.csv", s))
         np.testing.assert_allclose(t.coefficients[..., :3], base.coefficients[..., :3], atol=1e-9)
         np.testing.assert_allclose(t.coefficients[..., 3:], s * base.coefficients[..., 3:], atol=1e-9)
+
+
+@pytest.mark.parametrize(
+    "args, words",
+    [
+        (["--grid", "transport_4heli:sim.duration_s=2"], "--sensitivity runs only"),
+        (["--set", "control.design=anchored"], "runs the li2014 design"),
+        (["--set", "wind.W20_mps=-1"], "wind.W20_mps"),
+        (["--grid", "cable_angle:cable.nope=1"], "cable.nope"),
+    ],
+)
+def test_bad_sensitivity_options_exit_2_with_one_line_and_write_nothing(tmp_path, capsys, args, words):
+    from multilift_mj.cli import main
+
+    out = tmp_path / "s"
+    assert main(["study", "li2014", "--sensitivity", "--out", str(out), *args]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and words in err
+    assert not out.exists()

@@ -223,7 +223,8 @@ def _sweep_tables(job: _Job) -> dict[str, Any]:
 
     rows = result_rows(job.plan, read_records(job.folder, job.plan))
     col = next(s[3] for s in STUDIES if s[0] == job.experiment.name)
-    codes = [[r["wind.speed_mps"], r[col], r["stability_code"]] for r in rows if r.get("status") == "ok" and col in r]
+    ok = [r for r in rows if r.get("status") == "ok" and col in r]
+    codes = [[r["wind.speed_mps"], r[col], r["stability_code"]] for r in ok]
     walls = [r["wall_time_s"] for r in rows if isinstance(r.get("wall_time_s"), (int, float))]
     return {
         "grid": job.plan.grid,
@@ -355,8 +356,13 @@ def _sensitivity_summary(out: Path) -> dict[str, Any] | None:
     if not isinstance(s, dict) or s.get("status") != "complete":
         return None
     keep = ("seeds", "cells", "error_budget", "wall_time_s")
-    return {**{k: s.get(k) for k in keep}, "folder": "sensitivity/",
-            "readings": [{k: r.get(k) for k in ("name", "factor", "value", "agreement")} for r in s.get("readings", [])]}
+    return {
+        **{k: s.get(k) for k in keep},
+        "folder": "sensitivity/",
+        "readings": [
+            {k: r.get(k) for k in ("name", "factor", "value", "agreement")} for r in s.get("readings", [])
+        ],
+    }
 
 
 def _study_head(designs: tuple[str, ...], options: dict[str, Any], exps: tuple[Experiment, ...], wall: float, status: str) -> dict[str, Any]:

@@ -24,7 +24,15 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from multilift_mj.studies.li2014_mix import FORMS, PUBLISHED_RUNS, Mix, decode_table, mix_counts, mix_totals, std_form
+from multilift_mj.studies.li2014_mix import (
+    FORMS,
+    PUBLISHED_RUNS,
+    Mix,
+    decode_table,
+    mix_counts,
+    mix_totals,
+    std_form,
+)
 
 #: A cell is "unstable" when its mean stability code is at least this.
 THRESHOLD = 0.5
@@ -122,21 +130,27 @@ def on_grid(stats: Any, row_values: Sequence[float], col_values: Sequence[float]
 # --------------------------------------------------------------------------- the document
 
 
-#: The two published Monte Carlo studies: experiment, published key, its column list, our swept column key, label.
+#: The two published Monte Carlo studies: experiment, published key, its column list, our swept
+#: column key, label.
 STUDIES = (
     ("cable_angle", "cable_angle_sweep", "columns_cable_angle_deg", "cable.angle_deg", "α (°)"),
     ("stiffness", "stiffness_sweep", "columns_youngs_modulus_mpa", "cable.youngs_modulus_mpa", "E (MPa)"),
 )
 
 
-def mix_grid(codes: Sequence[Sequence[float]], rows: Sequence[float], cols: Sequence[float]) -> list[list[str | None]]:
+def mix_grid(
+    codes: Sequence[Sequence[float]], rows: Sequence[float], cols: Sequence[float]
+) -> list[list[str | None]]:
     """Our runs' mix per published cell from (V, column value, code) triples: "stable/slack/lost"
     text, None where no run."""
     cells: dict[tuple[int, int], list[float]] = {}
     for v, c, code in codes:
         if v in rows and c in cols and code is not None:
             cells.setdefault((list(rows).index(v), list(cols).index(c)), []).append(code)
-    return [[mix_counts(cells[i, j]).text() if (i, j) in cells else None for j in range(len(cols))] for i in range(len(rows))]
+    return [
+        [mix_counts(cells[i, j]).text() if (i, j) in cells else None for j in range(len(cols))]
+        for i in range(len(rows))
+    ]
 
 
 def _totals(mixes: list[list[Any]]) -> dict[str, int]:
@@ -148,23 +162,46 @@ def published_mixes(pub: dict[str, Any]) -> dict[str, Any]:
     """The published cells' mixes (decoded from mean and std over 20 runs, li2014_mix), their
     totals, the std form, and the check that the lost runs reproduce the error means' 1000s."""
     form = std_form([(pub["stability_mean"], pub["stability_std"])])
-    mixes = decode_table(pub["stability_mean"], pub["stability_std"], PUBLISHED_RUNS, form["form"] if form["form"] in FORMS else "sample")
+    mixes = decode_table(
+        pub["stability_mean"],
+        pub["stability_std"],
+        PUBLISHED_RUNS,
+        form["form"] if form["form"] in FORMS else "sample",
+    )
     err = _arr(pub["mean_pos_err_m_mean"])
-    # an unstable run carries 1000 in the error mean, a stable one < 10 m: the lost count is round(20 mean / 1000)
+    # an unstable run carries 1000 in the error mean, a stable one < 10 m:
+    # the lost count is round(20 mean / 1000)
     lost_from_err = np.rint(PUBLISHED_RUNS * err / 1000.0)
-    agree = sum(int(m is not None and m.lost == lost_from_err[i, j]) for i, row in enumerate(mixes) for j, m in enumerate(row))
-    return {"mix": [[m.text() if m else None for m in row] for row in mixes], "totals": mix_totals(mixes), "std_form": form,
-            "lost_matches_error_mean": {"cells": agree, "of": int(err.size)}}  # fmt: skip
+    agree = sum(
+        int(m is not None and m.lost == lost_from_err[i, j])
+        for i, row in enumerate(mixes)
+        for j, m in enumerate(row)
+    )
+    return {
+        "mix": [[m.text() if m else None for m in row] for row in mixes],
+        "totals": mix_totals(mixes),
+        "std_form": form,
+        "lost_matches_error_mean": {"cells": agree, "of": int(err.size)},
+    }
 
 
-def _study(exp: str, published: dict[str, Any], sweeps: dict[str, Any], designs: Sequence[str]) -> dict[str, Any]:
+def _study(
+    exp: str, published: dict[str, Any], sweeps: dict[str, Any], designs: Sequence[str]
+) -> dict[str, Any]:
     """One published Monte Carlo study, cell by cell: published means, std and mixes, each design's."""
     _e, pkey, ckey, our_key, label = next(s for s in STUDIES if s[0] == exp)
     pub = published[pkey]
     rows, cols = pub["rows_wind_speed_mps"], pub[ckey]
-    doc: dict[str, Any] = {"rows_wind_speed_mps": rows, "columns": cols, "column_key": our_key, "column_label": label, "threshold": THRESHOLD,
-                           "published": {k: pub[k] for key, *_ in TABLES for k in (key, key.replace("_mean", "_std"))},
-                           "published_mix": published_mixes(pub), "designs": {}}  # fmt: skip
+    doc: dict[str, Any] = {
+        "rows_wind_speed_mps": rows,
+        "columns": cols,
+        "column_key": our_key,
+        "column_label": label,
+        "threshold": THRESHOLD,
+        "published": {k: pub[k] for key, *_ in TABLES for k in (key, key.replace("_mean", "_std"))},
+        "published_mix": published_mixes(pub),
+        "designs": {},
+    }
     if exp == "cable_angle":
         doc["columns_cable_angle_deg"] = cols
     pub_stable = stability_pattern(pub["stability_mean"]) == 0
@@ -193,19 +230,38 @@ def column_check(doc: dict[str, Any], published: dict[str, Any]) -> dict[str, An
     for each design that ran both the largest difference of ours (different seeds: seed noise)."""
     st = published["stiffness_sweep"]
     ca = published["cable_angle_sweep"]
-    j_e, j_a = st["columns_youngs_modulus_mpa"].index(15000), ca["columns_cable_angle_deg"].index(st["cable_angle_deg"])
-    out: dict[str, Any] = {"stiffness_column_mpa": 15000, "cable_angle_column_deg": st["cable_angle_deg"], "published": {}, "designs": {}}
+    j_e, j_a = (
+        st["columns_youngs_modulus_mpa"].index(15000),
+        ca["columns_cable_angle_deg"].index(st["cable_angle_deg"]),
+    )
+    out: dict[str, Any] = {
+        "stiffness_column_mpa": 15000,
+        "cable_angle_column_deg": st["cable_angle_deg"],
+        "published": {},
+        "designs": {},
+    }
     for key, *_ in TABLES:
         a, b = _arr(st[key])[:, j_e], _arr(ca[key])[:, j_a]
         out["published"][key] = {"rows_equal": int(np.sum(a == b)), "rows": int(a.size)}
-    both = [d for d in doc.get("cable_angle", {}).get("designs", {}) if d in doc.get("stiffness", {}).get("designs", {})]
+    both = [
+        d
+        for d in doc.get("cable_angle", {}).get("designs", {})
+        if d in doc.get("stiffness", {}).get("designs", {})
+    ]
     for d in both:
         per = {}
         for key, *_ in TABLES:
-            a, b = _arr(doc["stiffness"]["designs"][d][key])[:, j_e], _arr(doc["cable_angle"]["designs"][d][key])[:, j_a]
+            a, b = (
+                _arr(doc["stiffness"]["designs"][d][key])[:, j_e],
+                _arr(doc["cable_angle"]["designs"][d][key])[:, j_a],
+            )
             have = np.isfinite(a) & np.isfinite(b)
-            per[key] = {"rows_compared": int(have.sum()), "max_abs_diff": float(np.max(np.abs(a - b)[have])) if have.any() else None,
-                        "stiffness_column": a, "cable_angle_column": b}  # fmt: skip
+            per[key] = {
+                "rows_compared": int(have.sum()),
+                "max_abs_diff": float(np.max(np.abs(a - b)[have])) if have.any() else None,
+                "stiffness_column": a,
+                "cable_angle_column": b,
+            }
         out["designs"][d] = per
     return out
 
@@ -258,23 +314,53 @@ def disagreements(studies: dict[str, Any], runs: dict[str, Any], most: int = 10)
             p, o = _arr(pub["stability_mean"]), _arr(mine["stability_mean"])
             pp, op = stability_pattern(p), stability_pattern(o)
             pm = study["published_mix"]["mix"]
-            cells = [(abs(o[i, j] - p[i, j]), i, j) for i in range(len(rows)) for j in range(len(cols)) if np.isfinite(op[i, j]) and op[i, j] != pp[i, j]]
+            cells = [
+                (abs(o[i, j] - p[i, j]), i, j)
+                for i in range(len(rows))
+                for j in range(len(cols))
+                if np.isfinite(op[i, j]) and op[i, j] != pp[i, j]
+            ]
             for _, i, j in sorted(cells, reverse=True)[:most]:
-                out.append({**at, "design": d, "what": "stability pattern (mix stable/slack/lost)", "wind_speed_mps": rows[i], "column": cols[j],
-                            "published": f"{p[i, j]:.3g} ({pm[i][j]})", "ours": f"{o[i, j]:.3g} ({mine['mix'][i][j]})",
-                            "measure": f"Δ = {o[i, j] - p[i, j]:+.2f}"})  # fmt: skip
+                out.append(
+                    {
+                        **at,
+                        "design": d,
+                        "what": "stability pattern (mix stable/slack/lost)",
+                        "wind_speed_mps": rows[i],
+                        "column": cols[j],
+                        "published": f"{p[i, j]:.3g} ({pm[i][j]})",
+                        "ours": f"{o[i, j]:.3g} ({mine['mix'][i][j]})",
+                        "measure": f"Δ = {o[i, j] - p[i, j]:+.2f}",
+                    }
+                )
             for key, metric, label, *_ in TABLES[1:]:
                 r = _arr(mine["agreement"][metric]["ratios"])
-                cells = [(abs(math.log(r[i, j])), i, j) for i in range(len(rows)) for j in range(len(cols)) if np.isfinite(r[i, j]) and r[i, j] > 0]
+                cells = [
+                    (abs(math.log(r[i, j])), i, j)
+                    for i in range(len(rows))
+                    for j in range(len(cols))
+                    if np.isfinite(r[i, j]) and r[i, j] > 0
+                ]
                 for score, i, j in sorted(cells, reverse=True)[:most]:
                     if score > math.log(2):
-                        out.append({**at, "design": d, "what": label, "wind_speed_mps": rows[i], "column": cols[j],
-                                    "published": _arr(pub[key])[i, j], "ours": _arr(mine[key])[i, j], "measure": f"ratio {r[i, j]:.3g}"})  # fmt: skip
+                        out.append(
+                            {
+                                **at,
+                                "design": d,
+                                "what": label,
+                                "wind_speed_mps": rows[i],
+                                "column": cols[j],
+                                "published": _arr(pub[key])[i, j],
+                                "ours": _arr(mine[key])[i, j],
+                                "measure": f"ratio {r[i, j]:.3g}",
+                            }
+                        )
     for exp, entry in runs.items():
         for d, mine in entry["designs"].items():
             for row in mine.get("comparison", []):
                 if row["agrees"] is False:
-                    out.append({"study": exp, "column_label": "", "design": d, "what": row["label"], "wind_speed_mps": None, "column": None,
+                    where = {"study": exp, "column_label": "", "wind_speed_mps": None, "column": None}
+                    out.append({**where, "design": d, "what": row["label"],
                                 "published": row["published"], "published_reads": row["published_reads"], "ours": row["ours"],
                                 "measure": "does not hold"})  # fmt: skip
     return out
@@ -288,16 +374,28 @@ def physics_document(doc: dict[str, Any]) -> dict[str, Any]:
     ca = doc.get("cable_angle", {})
     angles = ca.get("columns") or list(range(33, 40))
     winds = ca.get("rows_wind_speed_mps") or list(range(2, 21, 2))
-    out: dict[str, Any] = {"alpha_g_deg": ph.attachment_angle_deg(ph.hover_case(37.0)[0]), "stiffness": ph.stiffness_table(angles),
-                           "gust_force": ph.gust_force_std(winds)}  # fmt: skip
+    out: dict[str, Any] = {
+        "alpha_g_deg": ph.attachment_angle_deg(ph.hover_case(37.0)[0]),
+        "stiffness": ph.stiffness_table(angles),
+        "gust_force": ph.gust_force_std(winds),
+    }
     if ca:
         mix = ca["published_mix"]["mix"]
         j = angles.index(35) if 35 in angles else None
         if j is not None:  # the highest wind up to which every published run at α = α_g is stable
-            stable = [winds[i] for i in range(len(winds)) if all(mix[k][j] == f"{PUBLISHED_RUNS}/0/0" for k in range(i + 1))]
+            stable = [
+                winds[i]
+                for i in range(len(winds))
+                if all(mix[k][j] == f"{PUBLISHED_RUNS}/0/0" for k in range(i + 1))
+            ]
             out["published_alpha_g_stable_through_mps"] = max(stable) if stable else None
-        out["ours_by_column"] = {d: {str(c): _totals([[row[j]] for row in m["mix"]]) for j, c in enumerate(angles)} for d, m in ca["designs"].items()}
-        out["published_by_column"] = {str(c): _totals([[row[j]] for row in mix]) for j, c in enumerate(angles)}
+        out["ours_by_column"] = {
+            d: {str(c): _totals([[row[j]] for row in m["mix"]]) for j, c in enumerate(angles)}
+            for d, m in ca["designs"].items()
+        }
+        out["published_by_column"] = {
+            str(c): _totals([[row[j]] for row in mix]) for j, c in enumerate(angles)
+        }
     return out
 
 
@@ -305,7 +403,8 @@ def study_document(published: dict[str, Any], collected: dict[str, Any], designs
     """study.json's body (less the header): timing, every comparison, our numbers."""
     sweeps, runs = collected["sweeps"], collected["runs"]
     doc: dict[str, Any] = {"source": published["source"], "published_notes": published.get("notes", [])}
-    doc["experiments"] = {exp: {d: {k: v for k, v in e.items() if k not in ("stats", "summary", "codes")} for d, e in per.items()}
+    big = ("stats", "summary", "codes")
+    doc["experiments"] = {exp: {d: {k: v for k, v in e.items() if k not in big} for d, e in per.items()}
                           for exp, per in {**sweeps, **runs}.items()}  # fmt: skip
     doc["timing"] = {exp: {"wall_s": sum(e["wall_s"] for e in per.values()), "run_wall_s": sum(e.get("run_wall_s") or 0.0 for e in per.values())}
                      for exp, per in doc["experiments"].items()}  # fmt: skip
@@ -314,7 +413,10 @@ def study_document(published: dict[str, Any], collected: dict[str, Any], designs
             doc[exp] = _study(exp, published, sweeps[exp], designs)
     doc["column_check"] = column_check(doc, published)
     doc["runs"] = _runs(published, runs, designs)
-    doc["disagreements"] = disagreements({exp: doc[exp] for exp, *_ in STUDIES if exp in doc}, {k: v for k, v in doc["runs"].items() if v["published"]})
+    doc["disagreements"] = disagreements(
+        {exp: doc[exp] for exp, *_ in STUDIES if exp in doc},
+        {k: v for k, v in doc["runs"].items() if v["published"]},
+    )
     doc["physics"] = physics_document(doc)
     doc["designs_identical"] = _identical(doc, designs)
     return doc

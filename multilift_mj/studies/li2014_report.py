@@ -87,16 +87,32 @@ def _summary(st: dict[str, Any]) -> list[str]:
     for d, mine in st["designs"].items():
         ag, tot = mine["agreement"], mine["mix_totals"]
         s = ag["stability"]
-        cells = [d, f"{_num(s['fraction'], '{:.2f}')} ({s['agree']}/{s['compared']})",
-                 f"{s['ours_unstable_published_stable']} / {s['ours_stable_published_unstable']}"]  # fmt: skip
+        cells = [
+            d,
+            f"{_num(s['fraction'], '{:.2f}')} ({s['agree']}/{s['compared']})",
+            f"{s['ours_unstable_published_stable']} / {s['ours_stable_published_unstable']}",
+        ]
         for metric in ("mean_pos_err_m", "mean_att_err_deg"):
             for part in ("all_cells", "both_stable"):
                 x = ag[metric][part]
-                cells.append(f"{_num(x['median'], '{:.3g}')} / {_num(x['geometric_mean'], '{:.3g}')} / {_num(x['within_2x'], '{:.2f}')} (n {x['n']})")
+                cells.append(
+                    f"{_num(x['median'], '{:.3g}')} / {_num(x['geometric_mean'], '{:.3g}')} / "
+                    f"{_num(x['within_2x'], '{:.2f}')} (n {x['n']})"
+                )
         rows.append(cells + [f"{tot['stable']} / {tot['slack']} / {tot['lost']}"])
-    return _table(["design", "stability pattern agrees", "we unstable only / published unstable only", "pos. err. ratio, all cells",
-                   "pos. err. ratio, both stable", "att. err. ratio, all cells", "att. err. ratio, both stable",
-                   "runs stable / slack / lost"], rows)  # fmt: skip
+    return _table(
+        [
+            "design",
+            "stability pattern agrees",
+            "we unstable only / published unstable only",
+            "pos. err. ratio, all cells",
+            "pos. err. ratio, both stable",
+            "att. err. ratio, all cells",
+            "att. err. ratio, both stable",
+            "runs stable / slack / lost",
+        ],
+        rows,
+    )
 
 
 def _mix_table(st: dict[str, Any], designs: list[str]) -> list[str]:
@@ -104,17 +120,30 @@ def _mix_table(st: dict[str, Any], designs: list[str]) -> list[str]:
     pm = st["published_mix"]
     form = pm["std_form"]
     check = pm["lost_matches_error_mean"]
-    table = [[_g(v), *(" / ".join([pm["mix"][i][j] or "?"] + [st["designs"][d]["mix"][i][j] or "—" for d in designs]) for j in range(len(cols)))]
-             for i, v in enumerate(rows)]  # fmt: skip
+    table = [
+        [
+            _g(v),
+            *(
+                " / ".join([pm["mix"][i][j] or "?"] + [st["designs"][d]["mix"][i][j] or "—" for d in designs])
+                for j in range(len(cols))
+            ),
+        ]
+        for i, v in enumerate(rows)
+    ]
     return [
         "",
         "### Run mix (stable/slack/lost runs)",
         "",
-        f"Cells: published / {' / '.join(designs)}. The published mix is decoded from the cell's mean and standard deviation over "
-        f"{PUBLISHED_RUNS} runs (`multilift_mj.studies.li2014_mix`: codes 0 / 0.5 / 1, exhaustive over the mixes): with the "
-        f"{form['form']} standard deviation every cell decodes to exactly one mix ({form['decoded']['sample']} of {form['cells']} "
-        f"cells with the sample form, {form['decoded']['population']} with the population form); its lost runs reproduce the "
-        f"1000s of the published position-error mean in {check['cells']} of {check['of']} cells. Ours are counted from the runs.",
+        f"Cells: published / {' / '.join(designs)}. The published mix is decoded from the cell's mean and "
+        "standard deviation over "
+        f"{PUBLISHED_RUNS} runs (`multilift_mj.studies.li2014_mix`: codes 0 / 0.5 / 1, exhaustive over the "
+        "mixes): with the "
+        f"{form['form']} standard deviation every cell decodes to exactly one mix "
+        f"({form['decoded']['sample']} of {form['cells']} "
+        f"cells with the sample form, {form['decoded']['population']} with the population form); its lost "
+        "runs reproduce the "
+        f"1000s of the published position-error mean in {check['cells']} of {check['of']} cells. Ours are "
+        "counted from the runs.",
         "",
         *_table(["V (m/s)", *(_col(st, c) for c in cols)], table),
     ]
@@ -131,7 +160,8 @@ def _study(st: dict[str, Any], figures: dict[str, str], title: str) -> list[str]
     out = [
         f"## {title}",
         "",
-        f"Rows: wind speed V (m/s); columns: {st['column_label']}. Published: means over {PUBLISHED_RUNS} runs; ours: means over "
+        f"Rows: wind speed V (m/s); columns: {st['column_label']}. Published: means over {PUBLISHED_RUNS} "
+        "runs; ours: means over "
         f"{', '.join(f'{_num(s)} ({d})' for d, s in seeds.items()) or 'no'} seeds per cell. "
         f"A cell is *unstable* when its mean stability code is ≥ {THRESHOLD:g}. Our error means count an unstable run "
         "(code 1) as 1000, the published convention. Ratios are ours / published; each summary gives median / geometric "
@@ -150,11 +180,19 @@ def _study(st: dict[str, Any], figures: dict[str, str], title: str) -> list[str]
                 suspect = st["column_key"] == "cable.angle_deg" and (key, v, a) in SUSPECT_CELLS
                 parts = [_num(pub[i, j], fmt) + ("†" if suspect else "")]
                 for d in designs:
-                    flip = key == "stability_mean" and math.isfinite(mine[d][i, j]) and stability_pattern(mine[d][i : i + 1, j : j + 1])[0, 0] != pat[i, j]
+                    flip = (
+                        key == "stability_mean"
+                        and math.isfinite(mine[d][i, j])
+                        and stability_pattern(mine[d][i : i + 1, j : j + 1])[0, 0] != pat[i, j]
+                    )
                     parts.append(_num(mine[d][i, j], fmt) + ("*" if flip else ""))
                 cells.append(" / ".join(parts))
             table_rows.append(cells)
-        notes = [f"† V = {v} m/s, α = {a}°: {why}." for (k, v, a), why in SUSPECT_CELLS.items() if k == key and st["column_key"] == "cable.angle_deg"]
+        notes = [
+            f"† V = {v} m/s, α = {a}°: {why}."
+            for (k, v, a), why in SUSPECT_CELLS.items()
+            if k == key and st["column_key"] == "cable.angle_deg"
+        ]
         title_t = f"{label} ({unit})" if unit else label
         out += ["", f"### {title_t[0].upper() + title_t[1:]}", "", f"Cells: published / {' / '.join(designs)}"
                 + (f"; * marks a design whose pattern (≥ {THRESHOLD:g}: unstable) is not the published one." if key == "stability_mean" else ".")]  # fmt: skip
@@ -164,7 +202,8 @@ def _study(st: dict[str, Any], figures: dict[str, str], title: str) -> list[str]
         else:
             ratios = {d: _arr(st["designs"][d]["agreement"][_metric]["ratios"]) for d in designs}
             ratio_rows = [[_g(v), *(" / ".join(_num(ratios[d][i, j], "{:.3g}") for d in designs) for j in range(len(cols)))] for i, v in enumerate(rows)]
-            out += ["", f"Ours / published ({' / '.join(designs)}):", "", *_table(["V (m/s)", *(_col(st, a) for a in cols)], ratio_rows)]
+            head = ["V (m/s)", *(_col(st, a) for a in cols)]
+            out += ["", f"Ours / published ({' / '.join(designs)}):", "", *_table(head, ratio_rows)]
         out += ["", *notes] if notes else []
         if key in figures:
             out += ["", f"![{label}: published and ours]({figures[key]})"]
@@ -175,13 +214,26 @@ def _column_check(cc: dict[str, Any] | None) -> list[str]:
     if not cc:
         return []
     e, a = cc["stiffness_column_mpa"], cc["cable_angle_column_deg"]
-    out = ["## The same case twice: the stiffness study's 15 GPa column and the cable-angle study's 37° column", "",
-           f"Both studies fly E = {e} MPa at α = {a}° (Tables A.3, A.4). Published: " + "; ".join(
-               f"{label} equal in {cc['published'][key]['rows_equal']} of {cc['published'][key]['rows']} rows" for key, _m, label, *_ in TABLES) + "."]  # fmt: skip
+    out = [
+        "## The same case twice: the stiffness study's 15 GPa column and the cable-angle study's 37° column",
+        "",
+        f"Both studies fly E = {e} MPa at α = {a}° (Tables A.3, A.4). Published: "
+        + "; ".join(
+            f"{label} equal in {cc['published'][key]['rows_equal']} of {cc['published'][key]['rows']} rows"
+            for key, _m, label, *_ in TABLES
+        )
+        + ".",
+    ]
     for d, per in cc["designs"].items():
-        out.append(f"Ours ({d}; the two sweeps draw other seeds, so they differ by seed noise): " + "; ".join(
-            f"{label} largest |difference| {_num(per[key]['max_abs_diff'], '{:.3g}')} over {per[key]['rows_compared']} rows"
-            for key, _m, label, *_ in TABLES) + ".")  # fmt: skip
+        out.append(
+            f"Ours ({d}; the two sweeps draw other seeds, so they differ by seed noise): "
+            + "; ".join(
+                f"{label} largest |difference| {_num(per[key]['max_abs_diff'], '{:.3g}')} over "
+                f"{per[key]['rows_compared']} rows"
+                for key, _m, label, *_ in TABLES
+            )
+            + "."
+        )
     return out
 
 
@@ -240,16 +292,38 @@ def _disagreements(doc: dict[str, Any]) -> list[str]:
     out = [
         "## Disagreements and their physics",
         "",
-        "The largest disagreements, found automatically: per study and design every cell whose stability pattern is not the "
+        "The largest disagreements, found automatically: per study and design every cell whose stability "
+        "pattern is not the "
         "published one (largest |Δ| first, at most ten), the error cells more than a factor of 2 from the published value "
         "(furthest first, at most ten per table), and the transport checks that do not hold.",
         "",
     ]
-    table = [[r["design"], r["study"], r["what"], _num(r["wind_speed_mps"]), (f"{r['column_label']} = {_g(r['column'])}" if r["column"] is not None else "—"),
-              _published(r["published"], r.get("published_reads")), _num(r["ours"]), r["measure"]] for r in rows]  # fmt: skip
-    out += _table(["design", "study", "what", "V (m/s)", "cell", "published", "ours", "measure"], table) if table else ["None found."]
-    out += ["", "What the study computes and measures about them (each statement names the computation or the runs it "
-            "comes from; what no computation or run here measures is marked *hypothesis*):", "", *findings(doc)]
+    table = [
+        [
+            r["design"],
+            r["study"],
+            r["what"],
+            _num(r["wind_speed_mps"]),
+            (f"{r['column_label']} = {_g(r['column'])}" if r["column"] is not None else "—"),
+            _published(r["published"], r.get("published_reads")),
+            _num(r["ours"]),
+            r["measure"],
+        ]
+        for r in rows
+    ]
+    out += (
+        _table(["design", "study", "what", "V (m/s)", "cell", "published", "ours", "measure"], table)
+        if table
+        else ["None found."]
+    )
+    out += [
+        "",
+        "What the study computes and measures about them (each statement names the computation or the runs "
+        "it "
+        "comes from; what no computation or run here measures is marked *hypothesis*):",
+        "",
+        *findings(doc),
+    ]
     return out
 
 
@@ -278,7 +352,10 @@ def report_markdown(head: dict[str, Any], doc: dict[str, Any], figures: dict[str
         out += ["", "> **Note**: the li2014 and anchored designs gave identical numbers in every experiment: this version may not "
                 "yet build the li2014 design from `control.design` (both ran the same controller)."]  # fmt: skip
     out += ["", *_timing(doc, head)]
-    titles = {"cable_angle": "Cable-angle Monte Carlo (published: Figures 5.4–5.6)", "stiffness": "Stiffness Monte Carlo (published: Figures 5.8–5.10)"}
+    titles = {
+        "cable_angle": "Cable-angle Monte Carlo (published: Figures 5.4–5.6)",
+        "stiffness": "Stiffness Monte Carlo (published: Figures 5.8–5.10)",
+    }
     for exp, title in titles.items():
         if exp in doc:
             out += ["", *_study(doc[exp], _figures_of(figures, exp), title)]
@@ -367,9 +444,18 @@ def write_figures(fig_dir: Path, doc: dict[str, Any]) -> dict[str, Path]:
         for exp in ("cable_angle", "stiffness"):
             st = doc.get(exp)
             if st and st["designs"]:
-                panels = [("published", _arr(st["published"][key]))] + [(d, _arr(m[key])) for d, m in st["designs"].items()]
-                out[f"{exp}:{key}"] = _heatmaps(fig_dir / f"{exp}_{_STEMS[key]}.png", panels, st["rows_wind_speed_mps"], st["columns"], lab, log,
-                                                st["column_label"])  # fmt: skip
+                panels = [("published", _arr(st["published"][key]))] + [
+                    (d, _arr(m[key])) for d, m in st["designs"].items()
+                ]
+                out[f"{exp}:{key}"] = _heatmaps(
+                    fig_dir / f"{exp}_{_STEMS[key]}.png",
+                    panels,
+                    st["rows_wind_speed_mps"],
+                    st["columns"],
+                    lab,
+                    log,
+                    st["column_label"],
+                )
     gust = _step_gust_figure(fig_dir / "step_gust_pos_err.png", doc.get("runs", {}))
     if gust is not None:
         out["step_gust"] = gust

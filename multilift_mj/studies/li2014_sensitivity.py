@@ -31,7 +31,6 @@ takes the error budget from ``sensitivity.json`` when it is there.
 
 from __future__ import annotations
 
-import json
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -302,6 +301,25 @@ def run_sensitivity(
         storage.write_json(out / "sensitivity.json", doc)
         storage.write_text(out / "sensitivity.md", sensitivity_markdown(doc, published))
     return doc
+
+
+def run_from_cli(out: str | None, seeds: int | None, workers: int | None, scheduler: str | None,
+                 overrides: dict[str, Any], grids: dict[str, dict[str, list]]) -> int:  # fmt: skip
+    """`multilift study li2014 --sensitivity`: the exit status (1 when a run failed)."""
+    from multilift_mj.config import ConfigError
+    from multilift_mj.studies.li2014 import DEFAULT_OUT, STUDY
+
+    folder = Path(out) if out else DEFAULT_OUT
+    unknown = [exp for exp in grids if exp not in CELLS]
+    if unknown:
+        raise ConfigError(f"--grid {unknown[0]}: --sensitivity runs only {', '.join(CELLS)}")
+    cells = {exp: {**CELLS[exp], **grids.get(exp, {})} for exp in CELLS}
+    doc = run_sensitivity(folder, seeds=seeds or DEFAULT_SEEDS, workers=workers, scheduler=scheduler,
+                          overrides=overrides, cells=cells)  # fmt: skip
+    n_failed = sum(m["n_failed"] for r in doc["readings"] for m in r["studies"].values())
+    md = folder / "sensitivity" / "sensitivity.md"
+    print(f"study {STUDY} --sensitivity: {doc['wall_time_s']:.0f} s, {n_failed} failed run(s); wrote {md}")
+    return 1 if n_failed else 0
 
 
 # --------------------------------------------------------------------------- the table
