@@ -188,6 +188,15 @@ def test_tiny_study_writes_every_published_cell_beside_ours(tiny):
     assert "The same case twice" in text and doc["column_check"]["published"]["stability_mean"] == {"rows_equal": 10, "rows": 10}
     for name in ("cable_angle_stability", "cable_angle_pos_err", "cable_angle_att_err", "stiffness_stability", "stiffness_pos_err", "step_gust_pos_err"):
         assert (tiny.out_dir / "figures" / f"{name}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    # the error budget: the 37° cells flown again with noise off / turbulence off, named in the report
+    b = doc["error_budget"]["anchored"]
+    assert (b["cable_angle_deg"], b["seeds"], b["default_seeds"], b["n_failed"]) == (37.0, 1, 1, 0)
+    for name in ("noise_off", "turbulence_off"):
+        assert (tiny.out_dir / "error_budget" / "anchored" / name / "runs" / "c000_r00.json").is_file()
+    assert set(b["default"]) == set(b["noise_off"]) == set(b["turbulence_off"]) == {"2"}
+    ours_37 = doc["cable_angle"]["designs"]["anchored"]["mean_pos_err_m_mean"][0][4]  # V = 2, α = 37°
+    assert b["default"]["2"] == pytest.approx(ours_37)
+    assert "runs `error_budget/anchored/`, α = 37°, 1 seeds per cell" in text and "command noise off" in text
 
 
 def test_tiny_study_resumes_and_refuses_other_options(tiny):

@@ -196,6 +196,30 @@ def test_findings_name_their_computations_and_label_what_is_unmeasured():
     )
 
 
+def test_the_studys_own_error_budget_is_stated_with_its_runs():
+    doc = _doc_with_physics()
+    doc["error_budget"] = {
+        "li2014": {
+            "folder": "error_budget/li2014/",
+            "cable_angle_deg": 37.0,
+            "seeds": 3,
+            "default_seeds": 20,
+            "default": {"2": 0.30, "20": 0.39},
+            "noise_off": {"2": 0.01, "20": 0.16},
+            "turbulence_off": {"2": 0.29, "20": 0.37},
+            "n_failed": 0,
+        }
+    }
+    text = "\n".join(findings(doc))
+    assert (
+        "`li2014` (runs `error_budget/li2014/`, α = 37°, 3 seeds per cell; "
+        "default: the study's own sweep, 20 seeds)" in text
+    )
+    assert "command noise off 0.010 → 0.160 m from 2 to 20 m/s" in text
+    assert "at 20 m/s command noise off lowers it by +0.230 m, turbulence off lowers it by +0.020 m" in text
+    assert text.count("*Hypothesis*") == 2  # 33° losses, the aero moments: the budget is measured
+
+
 # --------------------------------------------------------------------------- sensitivity
 
 

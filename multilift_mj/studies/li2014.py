@@ -9,6 +9,11 @@ Experiments (`EXPERIMENTS`), each run once per design (``control.design``):
     transport_6heli  one run of transport_6heli
     step_gust_4heli  one run of step_gust_4heli
 
+and, with the cable-angle study, its error budget (`BUDGET_READINGS`, `_run_error_budget`):
+per design, the cable-angle study's α = 37° column (every wind of its grid, `BUDGET_SEEDS`
+seeds) flown again with command noise off and with turbulence off, beside the same cells of
+the study's own sweep; the report's *Disagreements* section states it.
+
 Study folder (default ``renders/studies/li2014/`` under the current directory)::
 
     study.json                 options, timing, and every number the report shows
@@ -16,6 +21,7 @@ Study folder (default ``renders/studies/li2014/`` under the current directory)::
     figures/*.png              heat maps side by side, the step-gust response
     <experiment>/<design>/     a sweep folder (`multilift_mj.sweep`) or a run folder
                                (as `multilift run` writes it: summary.json, …, plots/)
+    error_budget/<design>/<reading>/   the error budget's sweep folders
 
 Resumable: the sweeps run with ``resume=True`` (finished runs are kept), and a run
 folder whose summary has this run's resolved scenario and seed is not run again, so
@@ -52,6 +58,13 @@ DEFAULT_OUT = Path("renders") / "studies" / STUDY
 PUBLISHED_FILE = "li2014_published.json"
 #: The sweeps' metrics the study tabulates (results rows carry them: sweep.report.METRICS).
 SWEEP_METRICS = ("stability_code", "mean_pos_err_m", "mean_att_err_deg")
+#: The error budget's readings (issue 33: what dominates the errors), each a sweep of the
+#: cable-angle study's `BUDGET_ANGLE_DEG` column at every wind of its grid.
+BUDGET_READINGS = {"noise_off": {"noise.enabled": False}, "turbulence_off": {"wind.turbulence": False}}
+#: Seeds per cell of the error budget: the study's, at most this many (it is a cheap check).
+BUDGET_SEEDS = 3
+#: The cable angle the error budget flies (the study's default; the grid's first angle without it).
+BUDGET_ANGLE_DEG = 37.0
 
 
 @dataclass(frozen=True)
@@ -325,6 +338,7 @@ def run_study(
                 else:
                     entry = _run_single(job, plots, log)
                 timing.setdefault(job.experiment.name, {})[job.design] = entry
+            budget = _run_error_budget(out, jobs, seeds, overrides, workers, scheduler, progress)
         except KeyboardInterrupt:
             head = _study_head(designs, options, exps, time.perf_counter() - t0, "interrupted")
             storage.write_json(study_json, {**head, "experiments": timing})
@@ -335,6 +349,8 @@ def run_study(
         wall = time.perf_counter() - t0
         head = _study_head(designs, options, exps, wall, "complete")
         doc = study_document(load_published(), collected, designs)
+        if budget:
+            doc["error_budget"] = budget
         sens = _sensitivity_summary(out)
         if sens is not None:  # the error budget and the readings' agreement, when --sensitivity has run here
             doc["sensitivity"] = sens
@@ -342,8 +358,93 @@ def run_study(
         storage.write_json(study_json, {**head, **doc, "figures": figures})
         storage.write_text(out / "report.md", report_markdown(head, doc, figures))
     n_failed = sum(int(e.get("n_failed", e.get("status") == "failed")) for per in timing.values() for e in per.values())
+    n_failed += sum(b["n_failed"] for b in budget.values())
     log(f"study {STUDY}: {len(jobs)} experiment runs in {wall:.1f} s, {n_failed} failed run(s) → {out / 'report.md'}")
     return StudyResult(out, out / "report.md", study_json, wall, n_failed)
+
+
+def _budget_plans(
+    job: _Job, seeds: int | None, overrides: dict[str, Any]
+) -> tuple[float, int, dict[str, Any]]:
+    """The error budget's angle, seeds and sweep plans (reading → plan) for one cable-angle job."""
+    from multilift_mj.sweep import plan_sweep
+
+    angles = [float(a) for a in job.plan.grid["cable.angle_deg"]]
+    angle = BUDGET_ANGLE_DEG if BUDGET_ANGLE_DEG in angles else angles[0]
+    k = min(job.plan.seeds if seeds is None else seeds, BUDGET_SEEDS)
+    grid = {"cable.angle_deg": [angle], "wind.speed_mps": list(job.plan.grid["wind.speed_mps"])}
+    plans = {name: plan_sweep(job.experiment.scenario, grid=grid, seeds=k,
+                              overrides={**overrides, "control.design": job.design, **ov})
+             for name, ov in BUDGET_READINGS.items()}  # fmt: skip
+    return angle, k, plans
+
+
+def _not_lost_error_by_wind(plan: Any, folder: Path, angle: float) -> dict[str, float]:
+    """Mean position error (m) of the runs not lost (stability code < 1) at `angle`, per wind."""
+    from multilift_mj.sweep import read_records, result_rows
+
+    rows = [r for r in result_rows(plan, read_records(folder, plan)) if r.get("status") == "ok"]
+    out: dict[str, float] = {}
+    for v in plan.grid["wind.speed_mps"]:
+        x = [
+            r["mean_pos_err_m"]
+            for r in rows
+            if r["wind.speed_mps"] == v
+            and float(r["cable.angle_deg"]) == angle
+            and r["stability_code"] < 1
+            and r.get("mean_pos_err_m") is not None
+        ]
+        if x:
+            out[f"{float(v):g}"] = sum(x) / len(x)
+    return out
+
+
+def _run_error_budget(
+    out: Path,
+    jobs: list[_Job],
+    seeds: int | None,
+    overrides: dict[str, Any],
+    workers: int | None,
+    scheduler: str | None,
+    progress: bool,
+) -> dict[str, Any]:
+    """The error budget (module docstring), per design whose cable-angle sweep the study ran:
+    the mean position error of the runs not lost per wind, default (the study's own sweep, its
+    seeds) and each of `BUDGET_READINGS` (their sweeps, resumable, under ``error_budget/``)."""
+    from multilift_mj.sweep import run_sweep
+
+    budget: dict[str, Any] = {}
+    for job in jobs:
+        if job.experiment.name != "cable_angle":
+            continue
+        t0 = time.perf_counter()
+        angle, k, plans = _budget_plans(job, seeds, overrides)
+        entry: dict[str, Any] = {
+            "folder": f"error_budget/{job.design}/",
+            "cable_angle_deg": angle,
+            "seeds": k,
+            "default_seeds": job.plan.seeds,
+            "default": _not_lost_error_by_wind(job.plan, job.folder, angle),
+            "n_failed": 0,
+        }
+        for name, plan in plans.items():
+            folder = out / "error_budget" / job.design / name
+            res = run_sweep(
+                plan.scenario,
+                grid=plan.grid,
+                seeds=plan.seeds,
+                overrides=plan.overrides,
+                workers=workers,
+                scheduler=scheduler,
+                resume=True,
+                out_dir=folder,
+                progress=progress,
+            )
+            entry[name] = _not_lost_error_by_wind(plan, folder, angle)
+            entry["n_failed"] += res.n_failed
+        entry["wall_s"] = time.perf_counter() - t0
+        budget[job.design] = entry
+    return budget
 
 
 def _sensitivity_summary(out: Path) -> dict[str, Any] | None:

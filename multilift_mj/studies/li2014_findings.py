@@ -1,7 +1,8 @@
 """The statements of the li2014 report's *Disagreements* section, generated from the study
 document: every number comes from a computation the study performs
 (`multilift_mj.studies.li2014_physics`, through ``doc["physics"]``), from the published or
-our tables, or from the runs of ``--sensitivity`` (``doc["sensitivity"]``, when that folder
+our tables, from the study's error-budget runs (``doc["error_budget"]``), or from the runs
+of ``--sensitivity`` (``doc["sensitivity"]``, when that folder
 has been run); a statement no computation or run here measures says *hypothesis*.
 """
 
@@ -79,27 +80,53 @@ def _alpha_g_statement(doc: dict[str, Any]) -> list[str]:
     ]
 
 
-def _budget_text(sens: dict[str, Any] | None) -> str:
+_BUDGET_LABELS = (
+    ("default", "default"),
+    ("noise_off", "command noise off"),
+    ("turbulence_off", "turbulence off"),
+)
+
+
+def _by_wind(label: str, by_v: dict[str, float]) -> str:
+    vs = sorted(by_v, key=float)
+    lo, hi = vs[0], vs[-1]
+    return f"{label} {by_v[lo]:.3f} → {by_v[hi]:.3f} m from {float(lo):g} to {float(hi):g} m/s"
+
+
+def _study_budget_text(budget: dict[str, Any]) -> str:
+    """The study's own error budget (`li2014._run_error_budget`), per design."""
+    parts = []
+    for design, b in budget.items():
+        runs = [_by_wind(lab, b[n]) for n, lab in _BUDGET_LABELS if b.get(n)]
+        top = max((v for v in b.get("default") or {}), key=float, default=None)
+        drop = [
+            f"{lab} lowers it by {b['default'][top] - b[n][top]:+.3f} m"
+            for n, lab in _BUDGET_LABELS[1:]
+            if top is not None and top in (b.get(n) or {})
+        ]
+        parts.append(
+            f"`{design}` (runs `{b['folder']}`, α = {b['cable_angle_deg']:g}°, "
+            f"{b['seeds']} seeds per cell; "
+            f"default: the study's own sweep, {b['default_seeds']} seeds): "
+            + "; ".join(runs)
+            + (f"; at {float(top):g} m/s " + ", ".join(drop) if drop else "")
+        )
+    return "Error budget, mean position error of the runs not lost: " + ". ".join(parts) + "."
+
+
+def _budget_text(doc: dict[str, Any]) -> str:
+    if doc.get("error_budget"):
+        return _study_budget_text(doc["error_budget"])
+    sens = doc.get("sensitivity")
     budget = (sens or {}).get("error_budget")
     if not budget:
         return (
-            "*Hypothesis* (not measured by this run of the study; `multilift study li2014 --sensitivity` "
-            "measures it with "
-            "noise off and turbulence off): command noise, not turbulence, dominates our errors."
+            "*Hypothesis* (not measured by this run of the study: it ran no cable-angle sweep; "
+            "`multilift study li2014 --sensitivity` "
+            "measures it with noise off and turbulence off): command noise, not turbulence, dominates our "
+            "errors."
         )
-    parts = []
-    for name, label in (
-        ("default", "default"),
-        ("noise_off", "command noise off"),
-        ("turbulence_off", "turbulence off"),
-    ):
-        by_v = budget.get(name) or {}
-        if by_v:
-            vs = sorted(by_v, key=float)
-            parts.append(
-                f"{label} {by_v[vs[0]]:.3f} → {by_v[vs[-1]]:.3f} m from {float(vs[0]):g} to "
-                f"{float(vs[-1]):g} m/s"
-            )
+    parts = [_by_wind(label, budget[name]) for name, label in _BUDGET_LABELS if budget.get(name)]
     return (
         f"Runs (`--sensitivity`, `{sens.get('folder', 'sensitivity/')}`, li2014, {sens.get('seeds')} seeds, "
         "cable-angle cells "
@@ -124,7 +151,7 @@ def _wind_statement(doc: dict[str, Any]) -> list[str]:
         "V·u′ from "
         f"{lo['gust_force_std_N']:.0f} N at {lo['wind_speed_mps']:g} m/s to {hi['gust_force_std_N']:.0f} N "
         "at "
-        f"{hi['wind_speed_mps']:g} m/s, beside the mean drag (∝ V²). " + _budget_text(doc.get("sensitivity")),
+        f"{hi['wind_speed_mps']:g} m/s, beside the mean drag (∝ V²). " + _budget_text(doc),
     ]
 
 
