@@ -220,6 +220,28 @@ def test_the_studys_own_error_budget_is_stated_with_its_runs():
     assert text.count("*Hypothesis*") == 2  # 33° losses, the aero moments: the budget is measured
 
 
+def test_the_readings_statement_names_each_change_of_a_columns_mix():
+    def r(name, factor, a, st, mixes):
+        return {"name": name, "factor": factor, "value": None, "agreement": {"cable_angle": a, "stiffness": st},
+                "mixes": mixes}  # fmt: skip
+
+    base = {"cable_angle": {"37": [6, 0, 0]}, "stiffness": {"60000": [6, 0, 0]}}
+    sens = {
+        "seeds": 2,
+        "cells": {"cable_angle": {"cable.angle_deg": [37]}},
+        "readings": [
+            r("default", "default", 0.5, 0.25, base),
+            r("hold_0.1", "noise.hold_s", 0.5, 0.75, {**base, "stiffness": {"60000": [0, 6, 0]}}),
+            r("W20_x2", "W20_scale", 0.5, 0.25, base),
+            r("noise_off", "error_budget", 0.5, 0.25, {**base, "cable_angle": {"37": [5, 1, 0]}}),
+        ],
+    }
+    text = "\n".join(findings(_doc_with_physics(sens)))
+    assert "against the default (agreement 50 % cable_angle, 25 % stiffness)" in text
+    assert "`hold_0.1` stiffness 60000: 0/6/0 (default 6/0/0) (agreement 50 % cable_angle, 75 % stiffness)" in text
+    assert "No column's mix changes with `W20_x2`." in text and "noise_off" not in text  # the budget is not a reading
+
+
 # --------------------------------------------------------------------------- sensitivity
 
 

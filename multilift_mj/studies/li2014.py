@@ -461,7 +461,15 @@ def _sensitivity_summary(out: Path) -> dict[str, Any] | None:
         **{k: s.get(k) for k in keep},
         "folder": "sensitivity/",
         "readings": [
-            {k: r.get(k) for k in ("name", "factor", "value", "agreement")} for r in s.get("readings", [])
+            {
+                **{k: r.get(k) for k in ("name", "factor", "value", "agreement")},
+                # our stable/slack/lost runs per study and column, summed over the winds
+                "mixes": {
+                    exp: {c: e.get("ours") for c, e in (m.get("by_column") or {}).items()}
+                    for exp, m in (r.get("studies") or {}).items()
+                },
+            }
+            for r in s.get("readings", [])
         ],
     }
 

@@ -169,8 +169,9 @@ def _aero_statement(doc: dict[str, Any]) -> list[str]:
         return [
             "* **The container's aerodynamic moments** are an engineering estimate "
             "(`multilift_mj/data/aero/README.md`). "
-            f"Runs (`--sensitivity`, the table's moment coefficients scaled): {txt} (default: see the "
-            "sensitivity table)."
+            f"Runs (`--sensitivity`, the table's moment coefficients scaled): {txt} (default: "
+            + _agreement(next((r for r in sens.get("readings", []) if r.get("name") == "default"), None))
+            + ")."
         ]
     return [
         "* **The container's aerodynamic moments** are an engineering estimate "
@@ -185,8 +186,52 @@ def _pct(x: float | None) -> str:
     return "—" if x is None else f"{100 * x:.0f} %"
 
 
+def _agreement(r: dict[str, Any] | None) -> str:
+    if not r:
+        return "not run"
+    return ", ".join(f"{_pct(r['agreement'].get(s))} {s}" for s in ("cable_angle", "stiffness"))
+
+
+def _readings_statement(doc: dict[str, Any]) -> list[str]:
+    """What each reading of ``--sensitivity`` changes in our run mixes against the default."""
+    sens = doc.get("sensitivity") or {}
+    rs = [r for r in sens.get("readings") or [] if r.get("mixes")]
+    default = next((r for r in rs if r["name"] == "default"), None)
+    if default is None:
+        return []
+    changed, same = [], []
+    for r in rs:
+        if r["name"] == "default" or r["factor"] == "error_budget":
+            continue
+        diffs = [
+            f"{exp} {c}: {'/'.join(map(str, m))} (default {'/'.join(map(str, default['mixes'][exp][c]))})"
+            for exp, cols in r["mixes"].items()
+            for c, m in cols.items()
+            if c in default["mixes"].get(exp, {}) and default["mixes"][exp][c] != m
+        ]
+        if diffs:
+            changed.append(f"`{r['name']}` {'; '.join(diffs)} (agreement {_agreement(r)})")
+        else:
+            same.append(f"`{r['name']}`")
+    cells = "; ".join(f"{exp} {grid}" for exp, grid in (sens.get("cells") or {}).items())
+    return [
+        "* **The readings the source leaves open.** Runs (`--sensitivity`, "
+        f"`{sens.get('folder', 'sensitivity/')}`, li2014, {sens.get('seeds')} seeds per cell; cells {cells}; "
+        "our stable/slack/lost runs per column, summed over the winds), against the default (agreement "
+        f"{_agreement(default)}): "
+        + (". ".join(changed) if changed else "no reading changes a column's mix")
+        + (f". No column's mix changes with {', '.join(same)}." if same else ".")
+    ]
+
+
 def findings(doc: dict[str, Any]) -> list[str]:
     """The section's statements, one markdown bullet each (module docstring)."""
     if "physics" not in doc:
         return []
-    return [*_angle_statement(doc), *_alpha_g_statement(doc), *_wind_statement(doc), *_aero_statement(doc)]
+    return [
+        *_angle_statement(doc),
+        *_alpha_g_statement(doc),
+        *_wind_statement(doc),
+        *_aero_statement(doc),
+        *_readings_statement(doc),
+    ]
