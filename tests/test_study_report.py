@@ -348,3 +348,29 @@ def test_bad_sensitivity_options_exit_2_with_one_line_and_write_nothing(tmp_path
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and words in err
     assert not out.exists()
+
+
+@pytest.mark.slow
+def test_a_tiny_sensitivity_run_feeds_the_study_report(tmp_path):
+    """Real runs (li2014 compiles its kernels: slow when the cache is cold): two readings, one
+    cell per study, 2 s runs; sensitivity.json and .md, and the study's summary of them."""
+    from multilift_mj.studies.li2014_sensitivity import run_sensitivity
+
+    cells = {
+        "cable_angle": {"cable.angle_deg": [37], "wind.speed_mps": [2]},
+        "stiffness": {"cable.youngs_modulus_mpa": [60000], "wind.speed_mps": [2]},
+    }
+    doc = run_sensitivity(tmp_path, seeds=1, workers=1, overrides={"sim.duration_s": 2.0}, cells=cells,
+                          only=["default", "noise_off"], pair=False, progress=False)  # fmt: skip
+    assert doc["status"] == "complete" and [r["name"] for r in doc["readings"]] == ["default", "noise_off"]
+    for r in doc["readings"]:
+        assert r["wall_s"] > 0 and r["studies"]["cable_angle"]["n_failed"] == 0
+        # 2 s from the hover trim: stable, so 37° at 2 m/s agrees (published stable) and 60 GPa does not
+        assert r["agreement"] == {"cable_angle": 1.0, "stiffness": 0.0}
+        assert r["studies"]["stiffness"]["by_column"]["60000"] == {"ours": [1, 0, 0], "published": [0, 0, 20]}
+    b = doc["error_budget"]
+    assert set(b) == {"default", "noise_off"} and b["noise_off"]["2"] < b["default"]["2"]
+    text = (tmp_path / "sensitivity" / "sensitivity.md").read_text()
+    assert "| noise_off | `noise.enabled=False` | 1/1 | 0/1 | 37: 1/0/0 | 60000: 1/0/0 |" in text
+    summary = li2014._sensitivity_summary(tmp_path)
+    assert summary["readings"][1]["mixes"] == {"cable_angle": {"37": [1, 0, 0]}, "stiffness": {"60000": [1, 0, 0]}}
