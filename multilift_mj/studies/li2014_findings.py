@@ -46,10 +46,10 @@ def _angle_statement(doc: dict[str, Any]) -> list[str]:
         "kN·m/rad. So neither "
         "reading of the cable directions makes the payload an inverted pendulum about its CG at 33°: the "
         "source's argument "
-        "(Sec. 5.2.1, Fig. 5.7) is the vertex term alone. *Hypothesis* (no run here flies the source's "
-        "controller, whose gains "
-        "and allocation details the source does not give): the source's losses at 33° come from its "
-        "controller.",
+        "(Sec. 5.2.1, Fig. 5.7) is the vertex term alone. *Hypothesis* (not measured: the li2014 design "
+        "flies the source's control laws with this project's gain rule, as the source gives no gains, "
+        "nor every detail of its allocation): the source's losses at 33° come from its gains or from "
+        "implementation details it does not print.",
     ]
 
 
