@@ -188,6 +188,9 @@ def cmd_run(a: argparse.Namespace) -> int:
 
     out = Path(a.out) if a.out else RENDERS / sc.scenario.name
     io.check_run_dir(out)  # before the simulation, not after it
+    from multilift_mj.outputs import refuse_inputs, scenario_inputs
+
+    refuse_inputs(out, scenario_inputs(a.scenario, sc), "--out", folder="replaced")
     from multilift_mj.run import run_scenario
 
     with _StopSignals():
@@ -223,6 +226,9 @@ def cmd_run(a: argparse.Namespace) -> int:
 def cmd_model(a: argparse.Namespace) -> int:
     sc = _scenario(a.scenario, a.set)
     _out_file(a.output)
+    from multilift_mj.outputs import refuse_inputs, scenario_inputs
+
+    refuse_inputs(a.output, scenario_inputs(a.scenario, sc))
     from multilift_mj.model import model_xml
     from multilift_mj.run import Simulation
 
@@ -244,23 +250,21 @@ def cmd_scenarios(a: argparse.Namespace) -> int:
 
 
 
-def _run_dir(path: str) -> Path:
-    p = Path(path)
-    if not (p / "timeseries.npz").is_file():
-        raise UsageError(f"{p}: not a run folder (no timeseries.npz; make one with `multilift run`)")
-    from multilift_mj import storage
+def _run_dir(path: str, *need: str) -> Path:
+    """A run folder, validated as a whole (`run_folder.load_run_folder`; `need`: arrays
+    beyond the contract's that the command uses)."""
+    from multilift_mj.run_folder import load_run_folder
 
-    try:
-        storage.load_timeseries(p)
-    except Exception as e:  # a damaged file is bad input: name it
-        raise UsageError(f"{p / 'timeseries.npz'}: unreadable ({type(e).__name__}: {' '.join(str(e).split())[:120]})") from None
-    return p
+    load_run_folder(path, need=need)
+    return Path(path)
 
 
 def cmd_plot(a: argparse.Namespace) -> int:
     from multilift_mj.plots import plot_run
 
-    paths = plot_run(_run_dir(a.run_dir))
+    run_dir = _run_dir(a.run_dir)
+    _out_dir(run_dir / "plots", "plots folder")
+    paths = plot_run(run_dir)
     print(f"wrote {len(paths)} plots to {Path(a.run_dir) / 'plots'}")
     return 0
 
@@ -271,7 +275,10 @@ def render_video(run_dir: Path, output=None, camera=None, fps: int = 30, size: s
     _number("fps", fps, 0, 1000, lo_open=True)
     if speed is not None:
         _number("speed", speed, 0, 1e6, lo_open=True)
-    _out_file(output)
+    _out_file(output or str(Path(run_dir) / "video.mp4"))
+    from multilift_mj.outputs import refuse_inputs, run_inputs
+
+    refuse_inputs(output, run_inputs(run_dir))
     if output == "-":
         raise UsageError("-o -: a video cannot go to standard output; give a file")
     try:
@@ -286,7 +293,7 @@ def render_video(run_dir: Path, output=None, camera=None, fps: int = 30, size: s
 
 
 def cmd_render(a: argparse.Namespace) -> int:
-    run_dir = _run_dir(a.run_dir)
+    run_dir = _run_dir(a.run_dir, "qpos")
     with _StopSignals():  # Ctrl-C: exit 130, the partial video is removed (storage.atomic_path)
         out = render_video(run_dir, a.output, a.camera, a.fps, a.size, a.speed)
     print(f"wrote {out}")
@@ -595,13 +602,14 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     a = parser.parse_args(argv)
+    from multilift_mj.run_folder import RunFolderError
     from multilift_mj.storage import OutputError
 
     try:
         _use_scenario_dirs(a)
         _check_gl(a)
         return int(a.func(a) or 0)
-    except (ConfigError, UsageError, OutputError) as e:
+    except (ConfigError, UsageError, OutputError, RunFolderError) as e:
         print(f"multilift: error: {e}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

@@ -53,8 +53,14 @@ def cmd_view(a: argparse.Namespace) -> int:
         raise ConfigError(f"--seed = {a.seed}: must be in [0, 2**63)")
     if a.out:
         from multilift_mj import storage
+        from multilift_mj.outputs import refuse_inputs, scenario_inputs
 
         storage.check_run_dir(a.out)
+        refuse_inputs(a.out, scenario_inputs(a.scenario, sc), "--out", folder="replaced")
+    if replay:
+        from multilift_mj.run_folder import load_run_folder
+
+        load_run_folder(a.scenario, need=("qpos",))
     try:
         viewer.check_display()
         if replay:
@@ -78,10 +84,13 @@ def cmd_view(a: argparse.Namespace) -> int:
 def cmd_export(a: argparse.Namespace) -> int:
     from multilift_mj import results, storage
 
-    if not _is_run_dir(a.run_dir):
-        raise ConfigError(f"{a.run_dir}: not a run folder (no timeseries.npz; make one with `multilift run`)")
-    if a.output:
-        storage.check_output_file(a.output)
+    from multilift_mj.outputs import refuse_inputs, run_inputs
+    from multilift_mj.run_folder import load_run_folder
+
+    load_run_folder(a.run_dir)
+    output = a.output or str(Path(a.run_dir) / results.EXPORT_NAMES[a.format])
+    storage.check_output_file(output)
+    refuse_inputs(output, run_inputs(a.run_dir))
     try:
         out = results.export_run(a.run_dir, a.format, a.output)
     except results.ResultsError as e:

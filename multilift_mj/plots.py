@@ -53,11 +53,9 @@ class _Run:
 
     def __init__(self, run_dir: Path) -> None:
         self.dir = run_dir
-        self.ts = io.load_timeseries(run_dir)
-        try:
-            self.summary: dict[str, Any] = io.load_summary(run_dir)
-        except FileNotFoundError:
-            self.summary = {}
+        from multilift_mj.run_folder import load_run_folder
+
+        self.ts, self.summary = load_run_folder(run_dir)
         t = self.ts["t"]
         keep = np.isfinite(t)
         if "payload_pos" in self.ts:

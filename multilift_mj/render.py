@@ -439,13 +439,13 @@ def load_replay(run_dir: Path, verb: str) -> tuple[mujoco.MjModel, dict[str, np.
     """A run folder's compiled model.xml, its time series and the rows with finite time
     and qpos, checked against each other (messages name the folder; `verb` = "render",
     "replay"). Raises FileNotFoundError / ValueError."""
-    from multilift_mj import storage
+    from multilift_mj.run_folder import load_run_folder
 
     for f in ("model.xml", "timeseries.npz"):
         if not (run_dir / f).is_file():
             raise FileNotFoundError(f"{run_dir}: no {f} (not a run folder written by `multilift run`)")
+    ts = load_run_folder(run_dir, need=("qpos",))[0]  # RunFolderError (a ValueError) names the file
     model = mujoco.MjModel.from_xml_path(str(run_dir / "model.xml"))
-    ts = storage.load_timeseries(run_dir)
     if ts["qpos"].ndim != 2 or ts["qpos"].shape[1] != model.nq:
         raise ValueError(f"{run_dir}: timeseries qpos has shape {ts['qpos'].shape}, model.xml has nq = {model.nq}")
     rows = _finite_rows(ts)
@@ -470,7 +470,6 @@ def render_run(
     video second); None = `default_speed` of the run's duration. progress: a tqdm bar
     when stderr is a terminal.
     """
-    from multilift_mj import storage as io
 
     run_dir = Path(run_dir)
     width, height = check_size(size)
@@ -493,10 +492,9 @@ def render_run(
 
     tension = channel("tension")
     pos, pos_des, vel = channel("payload_pos"), channel("payload_pos_des"), channel("payload_vel")
-    try:
-        summary = io.load_summary(run_dir)
-    except (FileNotFoundError, ValueError):
-        summary = {}
+    from multilift_mj.run_folder import load_summary_file
+
+    summary = load_summary_file(run_dir / "summary.json")  # checked: a mapping
     title = str(summary.get("scenario", run_dir.name))
     t_max = float((summary.get("config") or {}).get("control", {}).get("tension_max_N", CABLE_TENSION_MAX_N))
 

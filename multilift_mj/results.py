@@ -106,23 +106,15 @@ def load_run(path: str | os.PathLike) -> "xr.Dataset":
 
     from multilift_mj import __version__
 
+    from multilift_mj.run_folder import RunFolderError, load_run_folder
+
     folder = Path(path)
     if folder.name == "timeseries.npz":
         folder = folder.parent
-    if not (folder / "timeseries.npz").is_file():
-        raise ResultsError(f"{folder}: not a run folder (no timeseries.npz; make one with `multilift run`)")
     try:
-        ts = storage.load_timeseries(folder)
-    except Exception as e:  # a damaged file: name it
-        raise ResultsError(f"{folder / 'timeseries.npz'}: unreadable ({type(e).__name__}: {' '.join(str(e).split())[:120]})") from None
-    try:
-        summary = storage.load_summary(folder)
-    except FileNotFoundError:
-        summary = {}
-    except ValueError as e:
-        raise ResultsError(f"{folder / 'summary.json'}: unreadable ({e})") from None
-    if "t" not in ts or ts["t"].ndim != 1:
-        raise ResultsError(f"{folder / 'timeseries.npz'}: no one-dimensional time series t")
+        ts, summary = load_run_folder(folder)  # checked as a whole: arrays, shapes, summary
+    except RunFolderError as e:
+        raise ResultsError(str(e)) from None
     t = ts["t"]
     data_vars = {}
     sizes: dict[str, int] = {}

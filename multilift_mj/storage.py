@@ -103,6 +103,8 @@ def atomic_path(path: str | Path, suffix: str = ".tmp") -> Iterator[Path]:
             yield Path(tmp)
             with open(tmp, "rb") as src, open(path, "wb") as dst:
                 shutil.copyfileobj(src, dst)
+        except BrokenPipeError:  # a FIFO whose reader went away: bad target, not a crash
+            raise OutputError(f"{path}: its reader closed it before the output was written") from None
         finally:
             os.unlink(tmp)
         return
@@ -220,8 +222,22 @@ def _nearest_existing(p: Path) -> Path:
     return p
 
 
+def probe_writable(base: Path, target: str | Path, what: str) -> None:
+    """OutputError naming `target` unless a file can be created (and removed) in the
+    folder `base`: access bits do not tell of /proc, /sys, a full or read-only mount or
+    an ACL, so the folder is tried before any work (the probe's name is a temporary one
+    of this module: a killed probe is cleaned up like a killed write)."""
+    try:
+        fd, tmp = tempfile.mkstemp(dir=base, prefix=f".multilift-probe.{os.getpid()}.", suffix=".tmp")
+        os.close(fd)
+        os.unlink(tmp)
+    except OSError as e:
+        raise OutputError(f"{what} {target}: cannot write in {base} ({e.strerror or type(e).__name__})") from None
+
+
 def check_output_dir(path: str | Path, what: str = "--out") -> None:
-    """OutputError unless `path` is a folder, or can be made one, that this process may write."""
+    """OutputError unless `path` is a folder, or can be made one, that this process may
+    write (a file is created and removed in it, or in its nearest existing parent)."""
     p = Path(path)
     if os.path.lexists(p) and not p.is_dir():
         raise OutputError(f"{what} {p}: exists and is not a folder")
@@ -230,6 +246,7 @@ def check_output_dir(path: str | Path, what: str = "--out") -> None:
         raise OutputError(f"{what} {p}: {base} is not a folder")
     if not os.access(base, os.W_OK | os.X_OK):
         raise OutputError(f"{what} {p}: {base} is not writable")
+    probe_writable(base, p, what)
 
 
 def check_output_file(path: str | Path, what: str = "-o") -> None:
@@ -249,6 +266,7 @@ def check_output_file(path: str | Path, what: str = "-o") -> None:
         raise OutputError(f"{what} {p}: {base} is not a folder")
     if not os.access(base, os.W_OK | os.X_OK):
         raise OutputError(f"{what} {p}: {base} is not writable")
+    probe_writable(base, p, what)
 
 
 def _foreign_entries(run_dir: Path) -> list[str]:

@@ -238,7 +238,6 @@ def replay(run_dir: str | os.PathLike, *, speed: float = 1.0, camera: str | int 
     prefer_glfw()
     import mujoco
 
-    from multilift_mj import storage
     from multilift_mj.constants import CABLE_TENSION_MAX_N
     from multilift_mj.render import load_replay, resample_qpos
 
@@ -250,10 +249,9 @@ def replay(run_dir: str | os.PathLike, *, speed: float = 1.0, camera: str | int 
     tension = ts["tension"][rows] if "tension" in ts else None
     pos = ts["payload_pos"][rows] if "payload_pos" in ts else None
     pos_des = ts["payload_pos_des"][rows] if "payload_pos_des" in ts else None
-    try:
-        summary = storage.load_summary(run_dir)
-    except (OSError, ValueError):
-        summary = {}
+    from multilift_mj.run_folder import load_summary_file
+
+    summary = load_summary_file(run_dir / "summary.json")  # checked: a mapping
     title = str(summary.get("scenario", run_dir.name))
     t_max = float((summary.get("config") or {}).get("control", {}).get("tension_max_N", CABLE_TENSION_MAX_N))
     data = mujoco.MjData(model)

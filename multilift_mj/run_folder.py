@@ -1,0 +1,103 @@
+"""One loader for a run folder (issue 32): every command and `load_run` read a run
+folder through `load_run_folder`, which checks it as a whole before any work — the
+file readable, every array of the SPEC §5 contract present, each array along the time
+axis with as many rows as ``t`` and the per-helicopter / per-cable widths the same in
+all of them, summary.json a mapping — and raises RunFolderError naming the file and
+what is wrong (the CLI: one line, exit 2).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+#: Arrays every run folder holds (SPEC §5; `run.recorder.TIMESERIES_KEYS`).
+REQUIRED = ("t", "payload_pos", "payload_pos_des", "payload_vel", "payload_euler", "payload_euler_des", "heli_pos",
+            "heli_pos_des", "tension", "cable_force_cmd", "wrench_cmd", "wind", "qpos")  # fmt: skip
+#: Shape of one sample of each known array: numbers, "N" (helicopters = cables) or
+#: None (any width, e.g. qpos's nq, which model.xml fixes).
+SAMPLE_SHAPES: dict[str, tuple[Any, ...]] = {
+    "payload_pos": (3,), "payload_pos_des": (3,), "payload_vel": (3,), "payload_euler": (3,), "payload_euler_des": (3,),
+    "heli_pos": ("N", 3), "heli_pos_des": ("N", 3), "tension": ("N",), "cable_force_cmd": ("N", 3), "wrench_cmd": (6,),
+    "wind": (3,), "qpos": (None,), "payload_omega": (3,), "heli_vel": ("N", 3), "alloc_feasible": (),
+    "aero_force_body": (3,), "cable_active": ("N",),
+}  # fmt: skip
+
+
+class RunFolderError(ValueError):
+    """A run folder that cannot be used; str(err) is the one line shown to the user."""
+
+
+def _one_line(e: Exception) -> str:
+    return f"{type(e).__name__}: {' '.join(str(e).split())[:120]}"
+
+
+def _load_npz(path: Path) -> dict[str, np.ndarray]:
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            return {k: z[k] for k in z.files}
+    except Exception as e:  # truncated, not a zip, pickled objects: a damaged file is bad input
+        raise RunFolderError(f"{path}: unreadable ({_one_line(e)})") from None
+
+
+def check_timeseries(ts: dict[str, np.ndarray], where: str | Path, need: tuple[str, ...] = ()) -> None:
+    """RunFolderError unless `ts` holds every array of `REQUIRED` and `need`, with
+    consistent shapes (module docstring)."""
+    missing = [k for k in (*REQUIRED, *need) if k not in ts]
+    if missing:
+        raise RunFolderError(f"{where}: no {', '.join(missing)} (every run folder written by `multilift run` has them)")
+    t = ts["t"]
+    if t.ndim != 1 or t.size == 0 or not np.issubdtype(t.dtype, np.floating):
+        raise RunFolderError(f"{where}: t has shape {t.shape} and dtype {t.dtype}; expected a non-empty one-dimensional float array")
+    n_heli = ts["heli_pos"].shape[1] if ts["heli_pos"].ndim == 3 else None
+    for name, arr in ts.items():
+        shape = SAMPLE_SHAPES.get(name)
+        if shape is None:
+            continue
+        want = tuple(n_heli if d == "N" else d for d in shape)
+        ok = arr.ndim == 1 + len(want) and arr.shape[0] == t.size and all(w is None or w == s for w, s in zip(want, arr.shape[1:]))
+        if not ok or (shape and "N" in shape and (n_heli is None or n_heli < 1)):
+            expect = ", ".join(str(x) for x in (t.size, *("N" if d == "N" else "k" if d is None else d for d in shape)))
+            raise RunFolderError(f"{where}: {name} has shape {arr.shape}; expected ({expect}) with t's {t.size} samples"
+                                 f"{f' and N = {n_heli} helicopters' if n_heli else ''}")  # fmt: skip
+        if arr.dtype.kind not in "fbiu":
+            raise RunFolderError(f"{where}: {name} has dtype {arr.dtype}; expected numbers")
+
+
+def load_summary_file(path: Path) -> dict[str, Any]:
+    """summary.json as a dict ({} when absent); RunFolderError when it is not a JSON object."""
+    try:
+        text = path.read_bytes().decode("utf-8")
+    except FileNotFoundError:
+        return {}
+    except (OSError, UnicodeDecodeError) as e:
+        raise RunFolderError(f"{path}: unreadable ({_one_line(e)})") from None
+    try:
+        obj = json.loads(text)
+    except ValueError as e:
+        raise RunFolderError(f"{path}: not valid JSON ({_one_line(e)})") from None
+    if not isinstance(obj, dict):
+        raise RunFolderError(f"{path}: a {type(obj).__name__}, expected a JSON object (the run's summary)")
+    if "config" in obj and not isinstance(obj["config"], dict):
+        raise RunFolderError(f"{path}: config is a {type(obj['config']).__name__}, expected an object (the resolved scenario)")
+    return obj
+
+
+def load_run_folder(path: str | Path, need: tuple[str, ...] = ()) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+    """(the arrays of timeseries.npz, summary.json) of run folder `path` (or of its
+    timeseries.npz), checked (module docstring); `need`: arrays beyond the contract's."""
+    folder = Path(path)
+    if folder.name == "timeseries.npz" and folder.is_file():
+        folder = folder.parent
+    npz = folder / "timeseries.npz"
+    if not npz.is_file():
+        raise RunFolderError(f"{folder}: not a run folder (no timeseries.npz; make one with `multilift run`)")
+    ts = _load_npz(npz)
+    check_timeseries(ts, npz, need)
+    summary = load_summary_file(folder / "summary.json")
+    if "qpos" in need and not (folder / "model.xml").is_file():
+        raise RunFolderError(f"{folder}: no model.xml (replaying qpos needs the model it was recorded with)")
+    return ts, summary
