@@ -182,8 +182,9 @@ def _fmt(v: Any, spec: str) -> str:
 
 def cmd_run(a: argparse.Namespace) -> int:
     sc = _scenario(a.scenario, a.set)
-    if a.seed is not None and not 0 <= a.seed < 2**63:
-        raise UsageError(f"--seed = {a.seed}: must be in [0, 2**63)")
+    from multilift_mj.seeds import check_optional_seed
+
+    check_optional_seed(a.seed, "--seed")
     from multilift_mj import storage as io
 
     out = Path(a.out) if a.out else RENDERS / sc.scenario.name
@@ -309,8 +310,9 @@ def cmd_wind(a: argparse.Namespace) -> int:
     _number("altitude", a.altitude, 0.0, 1e5)
     if a.duration / a.dt > 1e7:
         raise UsageError(f"--duration = {a.duration} with --dt = {a.dt}: {a.duration / a.dt:.3g} samples, at most 1e7")
-    if not 0 <= a.seed < 2**63:
-        raise UsageError(f"--seed = {a.seed}: must be in [0, 2**63)")
+    from multilift_mj.seeds import check_seed
+
+    check_seed(a.seed, "--seed")
     out = _out_dir(Path(a.out) if a.out else RENDERS / "wind")
     path = wind_command(a.W20, a.altitude, a.airspeed, a.duration, a.dt, a.seed, out)
     print(f"wrote {path} and {path.parent / 'wind_psd.png'}")
@@ -603,13 +605,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     a = parser.parse_args(argv)
     from multilift_mj.run_folder import RunFolderError
+    from multilift_mj.seeds import SeedError
     from multilift_mj.storage import OutputError
 
     try:
         _use_scenario_dirs(a)
         _check_gl(a)
         return int(a.func(a) or 0)
-    except (ConfigError, UsageError, OutputError, RunFolderError) as e:
+    except (ConfigError, UsageError, OutputError, RunFolderError, SeedError) as e:
         print(f"multilift: error: {e}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

@@ -49,8 +49,9 @@ def cmd_view(a: argparse.Namespace) -> int:
     if replay and (a.set or a.seed is not None or a.out):
         raise ConfigError(f"{a.scenario}: a run folder is replayed as it was; --set, --seed and --out apply to a scenario flown live")
     sc = None if replay else _live_scenario(a.scenario, a.set)
-    if a.seed is not None and not 0 <= a.seed < 2**63:
-        raise ConfigError(f"--seed = {a.seed}: must be in [0, 2**63)")
+    from multilift_mj.seeds import check_optional_seed
+
+    check_optional_seed(a.seed, "--seed")
     if a.out:
         from multilift_mj import storage
         from multilift_mj.outputs import refuse_inputs, scenario_inputs

@@ -25,6 +25,7 @@ from multilift_mj.control.allocation.settings import AllocatorSettings
 from multilift_mj.faults import Fault, fault_problem, fault_to_raw, parse_faults, set_fault_field
 from multilift_mj.geometry import PAYLOAD_KINDS, max_helicopters
 from multilift_mj.layout import LAYOUTS, FormationLayout, formation_layout
+from multilift_mj.seeds import SEED_RULE, seed_problem
 
 #: Values of control.design.
 DESIGNS = ("anchored", "li2014")
@@ -451,7 +452,7 @@ def validate(sc: Scenario) -> None:
         s.control_dt_s,
         f"must be an integer multiple of sim.physics_dt_s = {s.physics_dt_s}",
     )
-    _check(s.seed >= 0, w, "sim.seed", s.seed, "must be >= 0")
+    _check(seed_problem(s.seed) is None, w, "sim.seed", s.seed, SEED_RULE)
     _check(s.record_every >= 1, w, "sim.record_every", s.record_every, "must be >= 1")
     _check(sc.helicopters.count >= 3, w, "helicopters.count", sc.helicopters.count, "must be >= 3")
     _check(sc.helicopters.count <= 32, w, "helicopters.count", sc.helicopters.count, "must be <= 32")

@@ -120,9 +120,13 @@ def parse_faults(raw: Any, where: str, error: type[Exception]) -> tuple[Fault, .
 
 def fault_problem(faults: tuple[Fault, ...], n: int, duration_s: float, control_dt_s: float) -> tuple[str, Any, str] | None:
     """The first invalid fault value as (key, value, reason), or None. A fault must lie
-    inside the run, name an existing target, and leave at least three cables."""
+    inside the run, name an existing target that is still there at its time (faults are
+    taken in time order, whatever order the file lists them in), not repeat another
+    (same time, kind and target), and leave at least three cables."""
     removed: set[int] = set()
-    for k, f in enumerate(faults, start=1):
+    seen: dict[tuple[float, str, int], int] = {}
+    order = sorted(range(len(faults)), key=lambda j: (faults[j].t_s if math.isfinite(faults[j].t_s) else -math.inf, j))
+    for k, f in ((j + 1, faults[j]) for j in order):
         key = f"faults.{k}"
         if f.kind not in KINDS:
             return f"{key}.kind", f.kind, f"must be one of {', '.join(KINDS)}"
@@ -142,11 +146,15 @@ def fault_problem(faults: tuple[Fault, ...], n: int, duration_s: float, control_
                 return f"{key}.factor", f.factor, f"leaves no thrust beyond the helicopter's own weight (needs > {HELI_MASS_KG * GRAVITY / HELI_MAX_THRUST_N:.3f})"
         elif not math.isnan(f.factor):
             return f"{key}.factor", f.factor, "only a thrust_degradation takes a factor"
+        same = seen.setdefault((f.t_s, f.kind, i), k)
+        if same != k:
+            return key, fault_to_raw(f), f"repeats faults.{same} (the same kind, target and time)"
+        if i - 1 in removed:
+            lost = "helicopter" if target == "helicopter" else "cable"
+            return f"{key}.{target}", i, f"that {lost} is already lost at t_s = {f.t_s:g} s by an earlier fault"
         if not (math.isfinite(f.detection_delay_s) and 0.0 <= f.detection_delay_s <= duration_s):
             return f"{key}.detection_delay_s", f.detection_delay_s, f"must be in [0, sim.duration_s = {duration_s:g}] s"
         if f.removes_cable:
-            if i - 1 in removed:
-                return f"{key}.{target}", i, "that cable is already lost by an earlier fault"
             removed.add(i - 1)
             if n - len(removed) < 3:
                 return f"{key}.{target}", i, "would leave fewer than three cables (the 6-D wrench needs three)"

@@ -146,7 +146,11 @@ class MultiliftParallelEnv(ParallelEnv):
         st = self.stepper
         a = np.zeros((st.n, COMMAND_SIZE))
         for agent, act in actions.items():
-            a[self._agent(agent)] = np.asarray(act, dtype=np.float64).reshape(COMMAND_SIZE)
+            i = self._agent(agent)
+            arr = np.asarray(act, dtype=np.float64)
+            if arr.shape != (COMMAND_SIZE,):  # never reshaped: a (2, 2) action is a mistake, not four commands
+                raise ValueError(f"action of {agent!r}: shape {arr.shape}, expected ({COMMAND_SIZE},)")
+            a[i] = arr
         ts = st.step(a.reshape(-1))
         live = self.agents
         reward = float(ts.reward)

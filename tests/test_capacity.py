@@ -19,16 +19,16 @@ from multilift_mj.run.recorder import capacity_summary
 def test_capacity_summary_counts_time_and_names_cables():
     t = np.arange(1, 11) * 0.1  # samples every 0.1 s
     tension = np.full((10, 3), 20_000.0)
-    tension[3:7, 1] = 30_000.0  # cable 1 above capacity for 4 samples = 0.4 s
+    tension[3:7, 1] = 30_000.0  # column 1 (cable 2, numbered from 1) above capacity for 4 samples = 0.4 s
     peak = tension.max(axis=0)
     s = capacity_summary(t, tension, peak, 0.1)
     assert s["capacity_n"] == CABLE_TENSION_MAX_N == 26703.0
-    assert s["capacity_exceeded"] is True and s["capacity_exceeded_cables"] == [1]
+    assert s["capacity_exceeded"] is True and s["capacity_exceeded_cables"] == [2]
     assert s["capacity_time_over_s_per_cable"] == pytest.approx([0.0, 0.4, 0.0], abs=1e-12)
     # A peak between samples (physics step) flags the cable even with no sample above.
     peak2 = np.array([20_000.0, 20_000.0, 26_800.0])
     s2 = capacity_summary(t, np.full((10, 3), 20_000.0), peak2, 0.1)
-    assert s2["capacity_exceeded_cables"] == [2] and s2["capacity_time_over_s_per_cable"] == [0.0, 0.0, 0.0]
+    assert s2["capacity_exceeded_cables"] == [3] and s2["capacity_time_over_s_per_cable"] == [0.0, 0.0, 0.0]
     s3 = capacity_summary(t, np.full((10, 3), 20_000.0), np.full(3, 20_000.0), 0.1)
     assert s3["capacity_exceeded"] is False and s3["capacity_exceeded_cables"] == []
 
@@ -43,7 +43,7 @@ def test_heavy_payload_run_is_flagged_over_capacity_and_a_normal_run_is_not():
     heavy = run_scenario(heavy_sc).summary
     hover_tension = 10_000.0 * GRAVITY / (4 * math.cos(math.radians(37.0)))
     assert hover_tension == pytest.approx(30_710, abs=10)
-    assert heavy["capacity_exceeded"] is True and heavy["capacity_exceeded_cables"] == [0, 1, 2, 3]
+    assert heavy["capacity_exceeded"] is True and heavy["capacity_exceeded_cables"] == [1, 2, 3, 4]
     assert heavy["capacity_time_over_s_per_cable"] == pytest.approx([0.5] * 4, abs=0.021)
     assert min(heavy["max_tension_per_cable_N"]) > CABLE_TENSION_MAX_N
 

@@ -388,9 +388,9 @@ def load(
         sc = load_scenario(scenario, dict(overrides) if overrides else None)
     if sc.control.design != "anchored":
         raise ValueError(f"control.design = {sc.control.design!r}: the RL environment flies the 'anchored' design only (so far)")
-    seed = sc.sim.seed if seed is None else int(seed)
-    if seed < 0:
-        raise ValueError(f"seed = {seed}: must be >= 0")
+    from multilift_mj.seeds import check_seed
+
+    seed = sc.sim.seed if seed is None else check_seed(seed)  # the one seed rule (SeedError, a ValueError)
     sim = Simulation(sc, seed)
     physics = MultiliftPhysics(wrapper.MjData(sim.data))
     task = MultiliftTask(sc, layer, seed, reward or RewardConfig(), sim)

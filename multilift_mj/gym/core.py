@@ -81,7 +81,7 @@ class MultiliftEnv(gymnasium.Env):
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[Any, dict[str, Any]]:
         """Start an episode: with `seed`, ``multilift run --seed seed``; without, a seed drawn
         from the generator of the last seed given (`residual.EpisodeSeeds`)."""
-        check_seed(seed)  # before Gymnasium's own check, which raises a non-ValueError
+        seed = check_seed(seed)  # before Gymnasium's own check, which raises a non-ValueError (and takes only a Python int)
         super().reset(seed=seed)
         ts = self.stepper.reset(seed)
         return self._observe(ts.observation, self.stepper.reference), self.stepper.info()

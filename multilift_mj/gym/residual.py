@@ -94,9 +94,11 @@ def check_optional_int(name: str, value: Any, minimum: int) -> int | None:
     return int(value)
 
 
-def check_seed(seed: Any) -> None:
-    """A reset seed: None or an integer >= 0."""
-    check_optional_int("seed", seed, 0)
+def check_seed(seed: Any) -> int | None:
+    """A reset seed: None, or an integer of any integer type in [0, 2**63) as int (`multilift_mj.seeds`)."""
+    from multilift_mj.seeds import check_optional_seed
+
+    return check_optional_seed(seed)
 
 
 class EpisodeSeeds:
@@ -114,7 +116,7 @@ class EpisodeSeeds:
         self.rng: np.random.Generator | None = None
 
     def next(self, seed: int | None) -> int:
-        check_seed(seed)
+        seed = check_seed(seed)
         if seed is None and self.rng is None:
             seed = self.first
         if seed is not None:

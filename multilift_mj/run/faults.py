@@ -96,6 +96,10 @@ class FaultRecord:
     #: The lag of the reference behind the scenario's schedule once back on its speed, as
     #: the speed rule planned it at this detection (`control.speed_hold`), s.
     schedule_delay_s: float = 0.0
+    #: What this fault's detection set, recorded then (a later fault changes the runner's):
+    #: the commanded cable angle, deg, and the attitude trim (roll, pitch, yaw), deg.
+    cable_angle_deg: float = math.nan
+    trim_deg: tuple[float, ...] | None = None
 
 
 @dataclass(order=True)
@@ -376,6 +380,8 @@ class FaultRunner:
         else:
             self.bounds_N[i] = min(self.bounds_N[i], usable_tension_N(f.factor, sim.sc.control.tension_max_N))
         self._reallocate()
+        rec.cable_angle_deg = float(self.cable_angle_deg)
+        rec.trim_deg = tuple(float(x) for x in np.degrees(self.trim_rad))
         if not sim.line_support.on[0]:  # the formation re-spaces (angle, trim, azimuths): blend to it
             sim.escape.blend[0] = True
         self._hold_speed(rec)

@@ -247,7 +247,9 @@ class Recorder:
         }
         if sim.faults is not None:
             faults = fault_summaries(sim, ts, diverged)
-            summary.update(faults=faults, recovered=all(f["recovered"] for f in faults), fault_designs=DESIGN_HANDLES)
+            flags = [f["recovered"] for f in faults]  # False on any failure, None (unmeasured) before True
+            recovered = False if False in flags else None if None in flags else True
+            summary.update(faults=faults, recovered=recovered, fault_designs=DESIGN_HANDLES)
         return RunResult(summary=summary, timeseries=ts, status=status, spec=sim.spec)
 
 
@@ -276,7 +278,7 @@ def capacity_summary(t: np.ndarray, tension: np.ndarray, max_tension: np.ndarray
     return {
         "capacity_n": cap,
         "capacity_exceeded": bool(exceeded.any()),
-        "capacity_exceeded_cables": [int(i) for i in np.flatnonzero(exceeded)],
+        "capacity_exceeded_cables": [int(i) + 1 for i in np.flatnonzero(exceeded)],  # numbered from 1, as everywhere
         "capacity_time_over_s_per_cable": [float(x) for x in time_over],
     }
 

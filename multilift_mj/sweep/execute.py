@@ -511,7 +511,11 @@ def run_sweep(
     plan = plan_sweep(scenario, grid=grid, seeds=seeds, overrides=user_overrides)
     out = Path(out_dir) if out_dir is not None else DEFAULT_SWEEP_ROOT / plan.scenario
     try:
+        from multilift_mj.outputs import SWEEP_WRITES, refuse_inputs
+
         storage.check_output_dir(out, "--out")
+        tables = {t.scenario["aero"]["table"] for t in plan.tasks if t.scenario["aero"]["table"]}
+        refuse_inputs(out, [plan.scenario_path, *tables], "--out", folder="written", writes=SWEEP_WRITES)
     except storage.OutputError as e:
         raise ConfigError(str(e)) from None
     _check_folder(out, plan, resume, overwrite, scenario)  # read-only first: bad input writes nothing
