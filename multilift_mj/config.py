@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from multilift_mj import data
+from multilift_mj.config_bounds import bound_problem, settings_problem
 from multilift_mj.config_coerce import coerce
 from multilift_mj.constants import CONTAINER_SIZES_M, GRAVITY, LI2014_BOTTOM_SEPARATION, LI2014_TOP_SEPARATION, box_inertia
 from multilift_mj.control.allocation.settings import AllocatorSettings
@@ -493,7 +494,7 @@ def validate(sc: Scenario) -> None:
     hold = sc.noise.hold_s
     if not math.isnan(hold):
         k_hold = hold / s.control_dt_s
-        _check(math.isfinite(hold) and k_hold >= 1 - 1e-9 and abs(k_hold - round(k_hold)) < 1e-6, w, "noise.hold_s", hold,
+        _check(math.isfinite(k_hold) and k_hold >= 1 - 1e-9 and abs(k_hold - round(k_hold)) < 1e-6, w, "noise.hold_s", hold,
                f"must be a positive multiple of sim.control_dt_s = {s.control_dt_s}")  # fmt: skip
     if sc.aero.table:
         _check(Path(sc.aero.table).is_file(), w, "aero.table", sc.aero.table, "file not found")
@@ -529,6 +530,8 @@ def validate(sc: Scenario) -> None:
     _check(st.max_pos_err_m > 0, w, "stability.max_pos_err_m", st.max_pos_err_m, "must be > 0")
     _check(st.max_att_err_deg > 0, w, "stability.max_att_err_deg", st.max_att_err_deg, "must be > 0")
     _check_ranges(sc)
+    if (bound := bound_problem(sc)) is not None:  # every number that reaches the numerics, bounded
+        _check(False, w, *bound)
     _check_layout(sc)
     fault = fault_problem(sc.faults, sc.helicopters.count, s.duration_s, s.control_dt_s)
     if fault is not None:
@@ -538,8 +541,7 @@ def validate(sc: Scenario) -> None:
     for key, values in sw.grid.items():
         _check((key.count(".") == 1 or key.startswith("faults.")) and key.split(".")[0] in (*_SECTIONS, "faults") and key.split(".")[0] != "sweep", w, f"sweep.grid.{key}", values, "must name a scenario key like 'wind.speed_mps'")
         _check(isinstance(values, list) and len(values) > 0, w, f"sweep.grid.{key}", values, "must be a non-empty list")
-        for v in values:  # each value must be valid for that key
-            apply_overrides(dataclasses.replace(sc, sweep=SweepConfig()), {key: v}, where="[sweep] grid")
+    # each grid value is checked when sweeping (`sweep.plan_sweep`), not in an unswept run
 
 
 def resolve_path(name: str | Path) -> Path:
@@ -559,6 +561,9 @@ def load_scenario(name: str | Path, overrides: dict[str, Any] | None = None) -> 
         raise ConfigError(f"{path}: invalid TOML: {e}") from None
     except (OSError, UnicodeDecodeError) as e:
         raise ConfigError(f"{path}: cannot read: {type(e).__name__}: {e}") from None
+    empty = settings_problem(raw)
+    if empty is not None:
+        raise ConfigError(f"{path}: {empty}")
     sc = _build(raw, str(path))
     return apply_overrides(sc, overrides or {}) if overrides else sc
 
@@ -588,6 +593,9 @@ def apply_overrides(sc: Scenario, overrides: dict[str, Any], where: str = "--set
     raw = sc_to_raw(sc)
     for key, value in overrides.items():
         parts = key.split(".")
+        if key == "faults":  # the whole list: --set 'faults=[]' clears the file's faults
+            raw["faults"] = value
+            continue
         if parts[0] == "faults":
             set_fault_field(raw.setdefault("faults", []), key, value, where, ConfigError)
             continue

@@ -200,6 +200,21 @@ def _hook_ids(var: str) -> set[str]:
     return {s.strip() for s in os.environ.get(var, "").split(",") if s.strip()}
 
 
+def _base_scenario(path: Path, user_overrides: dict[str, Any], grid: dict[str, list] | None) -> Scenario:
+    """The scenario with the --set overrides. A swept fault field may be needed for that
+    (a fault made by --set has no t_s until the grid gives one; a shortened run's file
+    fault lies beyond its end): then the base takes each swept fault field's first value
+    (every cell sets its own)."""
+    try:
+        return load_scenario(path, user_overrides or None)
+    except ConfigError:
+        swept = {**load_scenario(path).sweep.grid, **{k[len("sweep.grid."):]: v for k, v in user_overrides.items() if k.startswith("sweep.grid.")}, **(grid or {})}
+        first = {k: v[0] for k, v in swept.items() if k.startswith("faults.") and k not in user_overrides and isinstance(v, (list, tuple)) and v}
+        if not first:
+            raise
+        return load_scenario(path, {**user_overrides, **first})
+
+
 def plan_sweep(
     scenario: str | Path,
     *,
@@ -214,7 +229,7 @@ def plan_sweep(
     """
     user_overrides = dict(overrides or {})
     path = resolve_path(scenario)
-    base = load_scenario(path, user_overrides or None)
+    base = _base_scenario(path, user_overrides, grid)
     run_overrides = {k: v for k, v in user_overrides.items() if not k.startswith("sweep.")}
 
     merged: dict[str, Any] = {k: list(v) for k, v in base.sweep.grid.items()}

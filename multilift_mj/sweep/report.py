@@ -179,7 +179,10 @@ def table_stats(rows: list[dict[str, Any]], grid: dict[str, list], metric: str) 
 
 
 def _value_label(key: str, v: Any) -> str:
-    s = f"{v:g}" if isinstance(v, float) else str(v)
+    """A grid value as tables.md and the heat maps label it: 6 significant digits where
+    they give the value back exactly, else the CSV's shortest exact repr (two values
+    never share a label: 1.0000001 and 1.0000002 are not both "1")."""
+    s = (f"{v:g}" if float(f"{v:g}") == v else repr(v)) if isinstance(v, float) else str(v)
     return f"{s}°" if key.endswith("_deg") else s
 
 
