@@ -226,13 +226,15 @@ class _DaskBackend:
             self.description = f"Dask LocalCluster, {n} worker process{'es' if n != 1 else ''}"
         else:
             # An existing file is a scheduler file (`dask scheduler --scheduler-file F`);
-            # anything else an address (tcp://host:8786).
-            by_file = os.path.isfile(scheduler)
+            # anything else an address (tcp://host:8786); both fail fast (`dask_connect`).
+            from multilift_mj.sweep.dask_connect import check_scheduler
+
+            address, timeout = check_scheduler(scheduler)
             try:
-                self.client = distributed.Client(scheduler_file=scheduler) if by_file else distributed.Client(scheduler)
-            except (OSError, TimeoutError, ValueError, KeyError) as e:
+                self.client = distributed.Client(address, timeout=timeout)
+            except (OSError, TimeoutError, ValueError, KeyError, AssertionError) as e:
                 raise ConfigError(f"--scheduler {scheduler}: cannot connect to the Dask scheduler ({_error_text(e)})") from None
-            self.description = f"Dask scheduler {self.client.scheduler.address if by_file else scheduler}"
+            self.description = f"Dask scheduler {address}"
         # pure=False: two tasks are never merged by Dask even if their arguments matched.
         self.executor = self.client.get_executor(pure=False)
         self.window = 1 << 30  # the scheduler queues; cancellation on Ctrl-C is cheap
@@ -519,6 +521,10 @@ def run_sweep(
     except storage.OutputError as e:
         raise ConfigError(str(e)) from None
     _check_folder(out, plan, resume, overwrite, scenario)  # read-only first: bad input writes nothing
+    if scheduler and scheduler != "local":  # an unreachable scheduler: refused before the lock is taken
+        from multilift_mj.sweep.dask_connect import check_scheduler
+
+        check_scheduler(scheduler)
     with records.sweep_lock(out):  # one sweep at a time in a folder
         return _run_locked(plan, out, scenario, grid, seeds, user_overrides, workers, scheduler, resume, overwrite, progress, t0)
 

@@ -128,6 +128,8 @@ def sweep_lock(out_dir: Path) -> Iterator[None]:
         yield
         return
     out_dir = Path(out_dir)
+    made = [p for p in (out_dir, *out_dir.parents) if not p.exists()]  # the folders this lock creates
+    had_lock = (out_dir / LOCK_FILE).exists()
     out_dir.mkdir(parents=True, exist_ok=True)
     fh = open(out_dir / LOCK_FILE, "a+", encoding="utf-8")
     try:
@@ -145,7 +147,23 @@ def sweep_lock(out_dir: Path) -> Iterator[None]:
         fh.flush()
         try:
             yield
+        except BaseException:
+            _leave_nothing(out_dir, made, had_lock)  # a failure before anything was written leaves no trace
+            raise
         finally:
             fcntl.flock(fh.fileno(), fcntl.LOCK_UN)
     finally:
         fh.close()
+
+
+def _leave_nothing(out_dir: Path, made: list[Path], had_lock: bool) -> None:
+    """Remove the lock file this process made, and the folders it made, when nothing
+    else was written beside it (a sweep that failed before its first run)."""
+    try:
+        if had_lock or sorted(os.listdir(out_dir)) != [LOCK_FILE]:
+            return
+        os.unlink(out_dir / LOCK_FILE)
+        for p in made:  # deepest first
+            os.rmdir(p)
+    except OSError:
+        pass
