@@ -484,6 +484,12 @@ class CableForceAllocator:
         if ok:
             self._qp_warm_next = True
             self._remember_active_set(qp)
+            # ProxSuite's answer varies within its tolerance with the heap addresses of its
+            # workspace (Eigen's vectorised loops peel by alignment: ~1e-9 N from one process
+            # to the next, issue 32); the exact optimum of the active set it found depends on
+            # the problem alone, so a run repeats bit for bit wherever that set certifies.
+            if _try_active_set(w, self.kernel_state()):
+                return self._finish(self._F_sol3, AllocationStatus.OK, iterations)
             return self._finish_null_space(qp.x, AllocationStatus.OK, iterations)
         return self._fallback(w, iterations)
 
@@ -493,7 +499,9 @@ class CableForceAllocator:
         z = qp.qp.results.z
         top = float(z.max()) if z.size else 0.0
         rows = np.flatnonzero(z > 1e-9 * top) if top > 0.0 else np.zeros(0, dtype=np.int64)
-        rows = rows[np.argsort(-z[rows], kind="stable")][: self._active.size]
+        # largest first by the multiplier to 6 digits, then by row: the order must not
+        # follow ProxSuite's last digits (they vary from process to process)
+        rows = rows[np.lexsort((rows, -np.round(z[rows] / top, 6)))][: self._active.size] if rows.size else rows
         self._active[: rows.size] = rows
         self._n_active[0] = rows.size
 
