@@ -15,9 +15,11 @@ import sys
 from pathlib import Path
 from typing import Any, Sequence
 
-from multilift_mj import __version__
+from multilift_mj import __version__, outputs
 from multilift_mj.config import ConfigError, load_scenario, parse_override
 from multilift_mj.data import SCENARIO_PATH_ENV
+from multilift_mj.run_folder import RunFolderError
+from multilift_mj.seeds import SeedError, check_optional_seed, check_seed
 
 #: Default output root: renders/ under the current directory (never the installation).
 RENDERS = Path("renders")
@@ -182,16 +184,12 @@ def _fmt(v: Any, spec: str) -> str:
 
 def cmd_run(a: argparse.Namespace) -> int:
     sc = _scenario(a.scenario, a.set)
-    from multilift_mj.seeds import check_optional_seed
-
     check_optional_seed(a.seed, "--seed")
     from multilift_mj import storage as io
 
     out = Path(a.out) if a.out else RENDERS / sc.scenario.name
     io.check_run_dir(out)  # before the simulation, not after it
-    from multilift_mj.outputs import refuse_inputs, scenario_inputs
-
-    refuse_inputs(out, scenario_inputs(a.scenario, sc), "--out", folder="replaced")
+    outputs.refuse_inputs(out, outputs.scenario_inputs(a.scenario, sc), "--out", folder="replaced")
     from multilift_mj.run import run_scenario
 
     with _StopSignals():
@@ -227,9 +225,7 @@ def cmd_run(a: argparse.Namespace) -> int:
 def cmd_model(a: argparse.Namespace) -> int:
     sc = _scenario(a.scenario, a.set)
     _out_file(a.output)
-    from multilift_mj.outputs import refuse_inputs, scenario_inputs
-
-    refuse_inputs(a.output, scenario_inputs(a.scenario, sc))
+    outputs.refuse_inputs(a.output, outputs.scenario_inputs(a.scenario, sc))
     from multilift_mj.model import model_xml
     from multilift_mj.run import Simulation
 
@@ -252,8 +248,7 @@ def cmd_scenarios(a: argparse.Namespace) -> int:
 
 
 def _run_dir(path: str, *need: str) -> Path:
-    """A run folder, validated as a whole (`run_folder.load_run_folder`; `need`: arrays
-    beyond the contract's that the command uses)."""
+    """A run folder, checked as a whole (`run_folder.load_run_folder`; `need`: arrays it also uses)."""
     from multilift_mj.run_folder import load_run_folder
 
     load_run_folder(path, need=need)
@@ -277,9 +272,7 @@ def render_video(run_dir: Path, output=None, camera=None, fps: int = 30, size: s
     if speed is not None:
         _number("speed", speed, 0, 1e6, lo_open=True)
     _out_file(output or str(Path(run_dir) / "video.mp4"))
-    from multilift_mj.outputs import refuse_inputs, run_inputs
-
-    refuse_inputs(output, run_inputs(run_dir))
+    outputs.refuse_inputs(output, outputs.run_inputs(run_dir))
     if output == "-":
         raise UsageError("-o -: a video cannot go to standard output; give a file")
     try:
@@ -310,8 +303,6 @@ def cmd_wind(a: argparse.Namespace) -> int:
     _number("altitude", a.altitude, 0.0, 1e5)
     if a.duration / a.dt > 1e7:
         raise UsageError(f"--duration = {a.duration} with --dt = {a.dt}: {a.duration / a.dt:.3g} samples, at most 1e7")
-    from multilift_mj.seeds import check_seed
-
     check_seed(a.seed, "--seed")
     out = _out_dir(Path(a.out) if a.out else RENDERS / "wind")
     path = wind_command(a.W20, a.altitude, a.airspeed, a.duration, a.dt, a.seed, out)
@@ -604,8 +595,6 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     a = parser.parse_args(argv)
-    from multilift_mj.run_folder import RunFolderError
-    from multilift_mj.seeds import SeedError
     from multilift_mj.storage import OutputError
 
     try:

@@ -78,3 +78,8 @@ def scenario_inputs(name: str | Path, sc: object) -> list[Path | None]:
 
 #: What a sweep writes into its folder (`multilift_mj.sweep`).
 SWEEP_WRITES = ("sweep.json", "results.csv", "results.parquet", "tables.md", "runs", "quarantine", ".sweep.lock")
+
+
+def refuse_sweep_inputs(out: str | Path, scenario_path: str | Path, tables: Iterable[str]) -> None:
+    """`refuse_inputs` for a sweep folder: its scenario file and aero tables."""
+    refuse_inputs(out, [scenario_path, *(t for t in tables if t)], "--out", folder="written", writes=SWEEP_WRITES)

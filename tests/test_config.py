@@ -59,7 +59,6 @@ def test_overrides_parse_toml_values():
         ({"wind.speedd": 3}, "wind.speedd"),
         ({"wind.speed_mps": "fast"}, "wind.speed_mps = 'fast'"),
         ({"noise.enabled": 1}, "noise.enabled = 1"),
-        ({"sweep.grid.cable.angle_deg": [95]}, "cable.angle_deg = 95"),
     ],
 )
 def test_bad_values_name_key_and_value(overrides, fragment):
@@ -67,6 +66,17 @@ def test_bad_values_name_key_and_value(overrides, fragment):
         load_scenario("hover_mc_cable_angle", overrides)
     assert fragment in str(e.value)
     assert "\n" not in str(e.value)
+
+
+def test_a_bad_sweep_grid_value_is_refused_when_sweeping_only():
+    """Issue 32: a [sweep] grid is checked when sweeping, not in a run that does not sweep."""
+    from multilift_mj.sweep import plan_sweep
+
+    overrides = {"sweep.grid.cable.angle_deg": [95]}
+    assert load_scenario("hover_mc_cable_angle", overrides).sweep.grid["cable.angle_deg"] == [95]
+    with pytest.raises(ConfigError) as e:
+        plan_sweep("hover_mc_cable_angle", overrides=overrides)
+    assert "cable.angle_deg = 95" in str(e.value) and "\n" not in str(e.value)
 
 
 def test_bad_file_names_the_file(tmp_path):

@@ -59,10 +59,14 @@ def test_bad_fault_is_one_line_naming_the_key(extra, key):
 
 
 def test_a_shipped_sweep_grid_point_outside_a_shortened_run_is_named_as_the_grid():
-    """Shortening fault_heli_loss_6heli below its [sweep] grid's last fault time (300 s) is
-    an error about the grid, labelled as the grid (not as a --set the user never gave)."""
+    """Sweeping fault_heli_loss_6heli shortened below its [sweep] grid's last fault time
+    (300 s) is an error about the grid, labelled as the grid (not as a --set the user never
+    gave); the shortened run itself, which does not sweep, is fine (issue 32)."""
+    from multilift_mj.sweep import plan_sweep
+
+    assert load_scenario("fault_heli_loss_6heli", {"sim.duration_s": 203.0}).sim.duration_s == 203.0
     with pytest.raises(ConfigError) as e:
-        load_scenario("fault_heli_loss_6heli", {"sim.duration_s": 203.0})
+        plan_sweep("fault_heli_loss_6heli", overrides={"sim.duration_s": 203.0})
     msg = str(e.value)
     assert "([sweep] grid faults.1.t_s=300.0)" in msg and "--set faults" not in msg and "\n" not in msg
     assert load_scenario("fault_heli_loss_6heli", {"sim.duration_s": 301.0}).sim.duration_s == 301.0

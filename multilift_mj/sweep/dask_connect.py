@@ -97,10 +97,12 @@ def probe_handshake(address: str, scheduler: str, timeout_s: float) -> None:
         raise ConfigError(f"--scheduler {scheduler}: {address} does not speak Dask's protocol (its first bytes are {head!r})")
 
 
-def check_scheduler(scheduler: str) -> tuple[str, float]:
+def check_scheduler(scheduler: str | None) -> tuple[str, float]:
     """(the address, the connect timeout) of a reachable Dask scheduler; ConfigError in
-    seconds otherwise (module docstring)."""
+    seconds otherwise (module docstring). None or "local" (no remote scheduler): ("", timeout)."""
     timeout = connect_timeout_s()
+    if not scheduler or scheduler == "local":
+        return "", timeout
     address = resolve_scheduler(scheduler)
     probe_handshake(address, scheduler, timeout)
     return address, timeout

@@ -51,7 +51,9 @@ import numpy as np
 
 from multilift_mj import storage, toml_text
 from multilift_mj.config import ConfigError
+from multilift_mj.outputs import refuse_sweep_inputs
 from multilift_mj.sweep import records
+from multilift_mj.sweep.dask_connect import check_scheduler
 from multilift_mj.sweep.plan import FAIL_ENV, SEED_RULE, RunTask, SweepPlan, _jsonable, plan_sweep, task_scenario
 from multilift_mj.sweep.report import build_tables, result_rows, write_heatmaps, write_results_csv
 
@@ -225,10 +227,7 @@ class _DaskBackend:
             self.client = distributed.Client(self.cluster)
             self.description = f"Dask LocalCluster, {n} worker process{'es' if n != 1 else ''}"
         else:
-            # An existing file is a scheduler file (`dask scheduler --scheduler-file F`);
-            # anything else an address (tcp://host:8786); both fail fast (`dask_connect`).
-            from multilift_mj.sweep.dask_connect import check_scheduler
-
+            # a scheduler file (`dask scheduler --scheduler-file F`) or an address: fail fast (`dask_connect`)
             address, timeout = check_scheduler(scheduler)
             try:
                 self.client = distributed.Client(address, timeout=timeout)
@@ -513,18 +512,12 @@ def run_sweep(
     plan = plan_sweep(scenario, grid=grid, seeds=seeds, overrides=user_overrides)
     out = Path(out_dir) if out_dir is not None else DEFAULT_SWEEP_ROOT / plan.scenario
     try:
-        from multilift_mj.outputs import SWEEP_WRITES, refuse_inputs
-
         storage.check_output_dir(out, "--out")
-        tables = {t.scenario["aero"]["table"] for t in plan.tasks if t.scenario["aero"]["table"]}
-        refuse_inputs(out, [plan.scenario_path, *tables], "--out", folder="written", writes=SWEEP_WRITES)
+        refuse_sweep_inputs(out, plan.scenario_path, {t.scenario["aero"]["table"] for t in plan.tasks})
     except storage.OutputError as e:
         raise ConfigError(str(e)) from None
     _check_folder(out, plan, resume, overwrite, scenario)  # read-only first: bad input writes nothing
-    if scheduler and scheduler != "local":  # an unreachable scheduler: refused before the lock is taken
-        from multilift_mj.sweep.dask_connect import check_scheduler
-
-        check_scheduler(scheduler)
+    check_scheduler(scheduler)  # an unreachable Dask scheduler: refused before the lock is taken
     with records.sweep_lock(out):  # one sweep at a time in a folder
         return _run_locked(plan, out, scenario, grid, seeds, user_overrides, workers, scheduler, resume, overwrite, progress, t0)
 

@@ -251,7 +251,7 @@ def plan_sweep(
             raise ConfigError(f"--grid {key} = {values!r}: must be a non-empty list of values")
         out = []
         for v in values:
-            sc_v = apply_overrides(bare, {key: v}, where="--grid")
+            sc_v = apply_overrides(bare, {key: v}, where="--grid" if key in (grid or {}) else "[sweep] grid")
             got = get_fault_field(sc_v.faults, key) if key.startswith("faults.") else getattr(getattr(sc_v, key.split(".")[0]), key.split(".")[1])
             out.append(list(got) if isinstance(got, tuple) else got)
         if len({json.dumps(v) for v in out}) != len(out):
