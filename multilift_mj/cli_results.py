@@ -84,7 +84,6 @@ def cmd_view(a: argparse.Namespace) -> int:
 
 def cmd_export(a: argparse.Namespace) -> int:
     from multilift_mj import results, storage
-
     from multilift_mj.outputs import refuse_inputs, run_inputs
     from multilift_mj.run_folder import load_run_folder
 

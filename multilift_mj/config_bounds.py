@@ -27,12 +27,32 @@ MAX_DURATION_S = 1e6
 #: key → (lowest, highest, reason). Inclusive bounds; NaN ("absent") is handled by config.
 BOUNDS: dict[str, tuple[float, float, str]] = {
     "sim.duration_s": (0.0, MAX_DURATION_S, "float time resolution and the recorder's memory"),
-    "payload.mass_kg": (1.0, 1e6, "a slung load of at least 1 kg (MuJoCo's body masses must stay far above mjMINVAL = 1e-15), "
-                        "at most 1000 t"),
-    "cable.damping_ns_per_m": (0.0, 1e9, "beyond 1e9 N s/m the explicit cable damping is unstable at any physics step"),
-    "noise.thrust_std_N": (0.0, MAX_FORCE_N, "five times the heaviest helicopter sling load of record (Mi-26, 20 t)"),
-    "control.tension_max_N": (0.0, MAX_FORCE_N, "five times the heaviest helicopter sling load of record (Mi-26, 20 t)"),
-    "control.tension_min_N": (0.0, MAX_FORCE_N, "five times the heaviest helicopter sling load of record (Mi-26, 20 t)"),
+    "payload.mass_kg": (
+        1.0,
+        1e6,
+        "a slung load of at least 1 kg (MuJoCo's body masses must stay far above mjMINVAL = 1e-15), "
+        "at most 1000 t",
+    ),
+    "cable.damping_ns_per_m": (
+        0.0,
+        1e9,
+        "beyond 1e9 N s/m the explicit cable damping is unstable at any physics step",
+    ),
+    "noise.thrust_std_N": (
+        0.0,
+        MAX_FORCE_N,
+        "five times the heaviest helicopter sling load of record (Mi-26, 20 t)",
+    ),
+    "control.tension_max_N": (
+        0.0,
+        MAX_FORCE_N,
+        "five times the heaviest helicopter sling load of record (Mi-26, 20 t)",
+    ),
+    "control.tension_min_N": (
+        0.0,
+        MAX_FORCE_N,
+        "five times the heaviest helicopter sling load of record (Mi-26, 20 t)",
+    ),
     "control.min_separation_m": (0.0, 1e4, "cables are at most 10 km long (cable.length_m)"),
     "control.angle_weight": (0.0, 1e9, "a weight beyond 1e9 swamps the allocator's tension cost (round-off)"),
     "trajectory.climb_rate_mps": (0.0, 100.0, "no helicopter climbs faster than 100 m/s"),
@@ -55,9 +75,15 @@ def _get(sc: Any, key: str) -> Any:
 def name_problem(name: str) -> str | None:
     """Why `name` cannot name an output folder (printable, at most MAX_NAME_BYTES), or None."""
     if not name.isprintable():
-        return "must be printable characters only (it names the output folder: no newline, tab or control character)"
+        return (
+            "must be printable characters only "
+            "(it names the output folder: no newline, tab or control character)"
+        )
     if len(name.encode("utf-8")) > MAX_NAME_BYTES:
-        return f"is {len(name.encode('utf-8'))} bytes long, at most {MAX_NAME_BYTES} (it names the output folder; a file name holds 255)"
+        return (
+            f"is {len(name.encode('utf-8'))} bytes long, at most {MAX_NAME_BYTES} "
+            "(it names the output folder; a file name holds 255)"
+        )
     return None
 
 
@@ -75,10 +101,18 @@ def bound_problem(sc: Any) -> tuple[str, Any, str] | None:
             return key, v, f"must be in [{lo:g}, {hi:g}] ({reason})"
     hold, run = sc.noise.hold_s, sc.sim.duration_s
     if not math.isnan(hold) and hold > max(run, sc.sim.control_dt_s):
-        return "noise.hold_s", hold, f"must be <= sim.duration_s = {run:g} s (one draw held over the whole run is the longest hold)"
+        return (
+            "noise.hold_s",
+            hold,
+            f"must be <= sim.duration_s = {run:g} s (one draw held over the whole run is the longest hold)",
+        )
     inertia = sc.payload.inertia_kgm2
     if inertia and not all(1e-6 <= x <= 1e12 for x in inertia):
-        return "payload.inertia_kgm2", list(inertia), "each must be in [1e-06, 1e+12] kg m2 (MuJoCo's mjMINVAL; 1000 t at 1 km)"
+        return (
+            "payload.inertia_kgm2",
+            list(inertia),
+            "each must be in [1e-06, 1e+12] kg m2 (MuJoCo's mjMINVAL; 1000 t at 1 km)",
+        )
     return None
 
 
@@ -88,5 +122,8 @@ def settings_problem(raw: dict[str, Any]) -> str | None:
     which is never what was meant."""
     body = {k: v for k, v in raw.items() if k != "scenario"}
     if not any(v for v in body.values()):
-        return "sets nothing (no section beyond [scenario]); a scenario states what differs from the defaults, e.g. [sim] duration_s = 10"
+        return (
+            "sets nothing (no section beyond [scenario]); "
+            "a scenario states what differs from the defaults, e.g. [sim] duration_s = 10"
+        )
     return None

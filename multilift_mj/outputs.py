@@ -42,8 +42,14 @@ def run_inputs(run_dir: str | Path) -> list[Path]:
     return [Path(run_dir) / name for name in RUN_INPUTS]
 
 
-def refuse_inputs(output: str | Path | None, inputs: Iterable[str | Path | None], what: str = "-o", *, folder: str = "",
-                  writes: Iterable[str] = ()) -> None:  # fmt: skip
+def refuse_inputs(
+    output: str | Path | None,
+    inputs: Iterable[str | Path | None],
+    what: str = "-o",
+    *,
+    folder: str = "",
+    writes: Iterable[str] = (),
+) -> None:
     """OutputError if writing `output` would replace one of `inputs` (None entries and
     standard output "-" are skipped).
 
@@ -60,11 +66,16 @@ def refuse_inputs(output: str | Path | None, inputs: Iterable[str | Path | None]
         if folder == "replaced":
             clash = _inside(src, out) or _same(src, out)
         elif folder == "written":
-            clash = _same(src, out) or any(_inside(src, out / name) or _same(src, out / name) for name in writes)
+            clash = _same(src, out) or any(
+                _inside(src, out / name) or _same(src, out / name) for name in writes
+            )
         else:
             clash = _same(src, out) or _inside(out, src) and src.is_file()
         if clash:
-            raise OutputError(f"{what} {output}: would write over {item}, an input of this command; give another output path")
+            raise OutputError(
+                f"{what} {output}: would write over {item}, an input of this command; "
+                "give another output path"
+            )
 
 
 def scenario_inputs(name: str | Path, sc: object) -> list[Path | None]:
@@ -77,9 +88,19 @@ def scenario_inputs(name: str | Path, sc: object) -> list[Path | None]:
 
 
 #: What a sweep writes into its folder (`multilift_mj.sweep`).
-SWEEP_WRITES = ("sweep.json", "results.csv", "results.parquet", "tables.md", "runs", "quarantine", ".sweep.lock")
+SWEEP_WRITES = (
+    "sweep.json",
+    "results.csv",
+    "results.parquet",
+    "tables.md",
+    "runs",
+    "quarantine",
+    ".sweep.lock",
+)
 
 
 def refuse_sweep_inputs(out: str | Path, scenario_path: str | Path, tables: Iterable[str]) -> None:
     """`refuse_inputs` for a sweep folder: its scenario file and aero tables."""
-    refuse_inputs(out, [scenario_path, *(t for t in tables if t)], "--out", folder="written", writes=SWEEP_WRITES)
+    refuse_inputs(
+        out, [scenario_path, *(t for t in tables if t)], "--out", folder="written", writes=SWEEP_WRITES
+    )

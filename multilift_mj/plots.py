@@ -22,7 +22,6 @@ rows; those are dropped, and the figures mark where and why the run stopped.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 from matplotlib.axes import Axes

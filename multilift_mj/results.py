@@ -105,7 +105,6 @@ def load_run(path: str | os.PathLike) -> "xr.Dataset":
     import xarray as xr
 
     from multilift_mj import __version__
-
     from multilift_mj.run_folder import RunFolderError, load_run_folder
 
     folder = Path(path)

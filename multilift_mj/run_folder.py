@@ -15,16 +15,42 @@ from typing import Any
 import numpy as np
 
 #: Arrays every run folder holds (SPEC §5; `run.recorder.TIMESERIES_KEYS`).
-REQUIRED = ("t", "payload_pos", "payload_pos_des", "payload_vel", "payload_euler", "payload_euler_des", "heli_pos",
-            "heli_pos_des", "tension", "cable_force_cmd", "wrench_cmd", "wind", "qpos")  # fmt: skip
+REQUIRED = (
+    "t",
+    "payload_pos",
+    "payload_pos_des",
+    "payload_vel",
+    "payload_euler",
+    "payload_euler_des",
+    "heli_pos",
+    "heli_pos_des",
+    "tension",
+    "cable_force_cmd",
+    "wrench_cmd",
+    "wind",
+    "qpos",
+)
 #: Shape of one sample of each known array: numbers, "N" (helicopters = cables) or
 #: None (any width, e.g. qpos's nq, which model.xml fixes).
 SAMPLE_SHAPES: dict[str, tuple[Any, ...]] = {
-    "payload_pos": (3,), "payload_pos_des": (3,), "payload_vel": (3,), "payload_euler": (3,), "payload_euler_des": (3,),
-    "heli_pos": ("N", 3), "heli_pos_des": ("N", 3), "tension": ("N",), "cable_force_cmd": ("N", 3), "wrench_cmd": (6,),
-    "wind": (3,), "qpos": (None,), "payload_omega": (3,), "heli_vel": ("N", 3), "alloc_feasible": (),
-    "aero_force_body": (3,), "cable_active": ("N",),
-}  # fmt: skip
+    "payload_pos": (3,),
+    "payload_pos_des": (3,),
+    "payload_vel": (3,),
+    "payload_euler": (3,),
+    "payload_euler_des": (3,),
+    "heli_pos": ("N", 3),
+    "heli_pos_des": ("N", 3),
+    "tension": ("N",),
+    "cable_force_cmd": ("N", 3),
+    "wrench_cmd": (6,),
+    "wind": (3,),
+    "qpos": (None,),
+    "payload_omega": (3,),
+    "heli_vel": ("N", 3),
+    "alloc_feasible": (),
+    "aero_force_body": (3,),
+    "cable_active": ("N",),
+}
 
 
 class RunFolderError(ValueError):
@@ -48,21 +74,34 @@ def check_timeseries(ts: dict[str, np.ndarray], where: str | Path, need: tuple[s
     consistent shapes (module docstring)."""
     missing = [k for k in (*REQUIRED, *need) if k not in ts]
     if missing:
-        raise RunFolderError(f"{where}: no {', '.join(missing)} (every run folder written by `multilift run` has them)")
+        raise RunFolderError(
+            f"{where}: no {', '.join(missing)} (every run folder written by `multilift run` has them)"
+        )
     t = ts["t"]
     if t.ndim != 1 or t.size == 0 or not np.issubdtype(t.dtype, np.floating):
-        raise RunFolderError(f"{where}: t has shape {t.shape} and dtype {t.dtype}; expected a non-empty one-dimensional float array")
+        raise RunFolderError(
+            f"{where}: t has shape {t.shape} and dtype {t.dtype}; "
+            "expected a non-empty one-dimensional float array"
+        )
     n_heli = ts["heli_pos"].shape[1] if ts["heli_pos"].ndim == 3 else None
     for name, arr in ts.items():
         shape = SAMPLE_SHAPES.get(name)
         if shape is None:
             continue
         want = tuple(n_heli if d == "N" else d for d in shape)
-        ok = arr.ndim == 1 + len(want) and arr.shape[0] == t.size and all(w is None or w == s for w, s in zip(want, arr.shape[1:]))
+        ok = (
+            arr.ndim == 1 + len(want)
+            and arr.shape[0] == t.size
+            and all(w is None or w == s for w, s in zip(want, arr.shape[1:]))
+        )
         if not ok or (shape and "N" in shape and (n_heli is None or n_heli < 1)):
-            expect = ", ".join(str(x) for x in (t.size, *("N" if d == "N" else "k" if d is None else d for d in shape)))
-            raise RunFolderError(f"{where}: {name} has shape {arr.shape}; expected ({expect}) with t's {t.size} samples"
-                                 f"{f' and N = {n_heli} helicopters' if n_heli else ''}")  # fmt: skip
+            expect = ", ".join(
+                str(x) for x in (t.size, *("N" if d == "N" else "k" if d is None else d for d in shape))
+            )
+            raise RunFolderError(
+                f"{where}: {name} has shape {arr.shape}; expected ({expect}) with t's {t.size} samples"
+                f"{f' and N = {n_heli} helicopters' if n_heli else ''}"
+            )
         if arr.dtype.kind not in "fbiu":
             raise RunFolderError(f"{where}: {name} has dtype {arr.dtype}; expected numbers")
 
@@ -82,11 +121,15 @@ def load_summary_file(path: Path) -> dict[str, Any]:
     if not isinstance(obj, dict):
         raise RunFolderError(f"{path}: a {type(obj).__name__}, expected a JSON object (the run's summary)")
     if "config" in obj and not isinstance(obj["config"], dict):
-        raise RunFolderError(f"{path}: config is a {type(obj['config']).__name__}, expected an object (the resolved scenario)")
+        raise RunFolderError(
+            f"{path}: config is a {type(obj['config']).__name__}, expected an object (the resolved scenario)"
+        )
     return obj
 
 
-def load_run_folder(path: str | Path, need: tuple[str, ...] = ()) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+def load_run_folder(
+    path: str | Path, need: tuple[str, ...] = ()
+) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
     """(the arrays of timeseries.npz, summary.json) of run folder `path` (or of its
     timeseries.npz), checked (module docstring); `need`: arrays beyond the contract's."""
     folder = Path(path)

@@ -47,7 +47,9 @@ def _bad(rc: int, err: list[str], *words: str) -> None:
 
 
 def _digest(folder: Path) -> dict[str, str]:
-    return {p.name: hashlib.sha256(p.read_bytes()).hexdigest() for p in sorted(folder.iterdir()) if p.is_file()}
+    return {
+        p.name: hashlib.sha256(p.read_bytes()).hexdigest() for p in sorted(folder.iterdir()) if p.is_file()
+    }
 
 
 @pytest.fixture(scope="module")
@@ -89,21 +91,21 @@ def test_export_never_writes_over_the_run_it_reads(capsys, run_dir, tmp_path):
 
 def test_model_never_writes_over_its_scenario_file(capsys, tmp_path):
     mine = tmp_path / "mine.toml"
-    mine.write_text('[sim]\nduration_s = 5.0\n')
+    mine.write_text("[sim]\nduration_s = 5.0\n")
     link = tmp_path / "link.xml"
     link.symlink_to(mine)
     hard = tmp_path / "hard.xml"
     os.link(mine, hard)
     for out in (mine, link, hard):
         _bad(*_cli(capsys, "model", mine, "-o", out), "would write over", "input")
-    assert mine.read_text() == '[sim]\nduration_s = 5.0\n'
+    assert mine.read_text() == "[sim]\nduration_s = 5.0\n"
 
 
 def test_run_refuses_a_run_folder_that_holds_its_scenario(capsys, tmp_path):
     mine = tmp_path / "mine.toml"
-    mine.write_text('[sim]\nduration_s = 0.1\n')
+    mine.write_text("[sim]\nduration_s = 0.1\n")
     _bad(*_cli(capsys, "run", mine, "--out", tmp_path, "--no-plots"), "--out")
-    assert mine.read_text() == '[sim]\nduration_s = 0.1\n'
+    assert mine.read_text() == "[sim]\nduration_s = 0.1\n"
 
 
 # --------------------------------------------------------------------------- 2. writability
@@ -111,7 +113,11 @@ def test_run_refuses_a_run_folder_that_holds_its_scenario(capsys, tmp_path):
 
 def test_unwritable_targets_are_refused_before_any_work(capsys, run_dir, tmp_path):
     t0 = time.perf_counter()
-    _bad(*_cli(capsys, "run", SCENARIO, "--out", "/proc/multilift_x", "--no-plots"), "/proc/multilift_x", "cannot write")
+    _bad(
+        *_cli(capsys, "run", SCENARIO, "--out", "/proc/multilift_x", "--no-plots"),
+        "/proc/multilift_x",
+        "cannot write",
+    )
     assert time.perf_counter() - t0 < 5.0  # refused before the 120 s simulation
     _bad(*_cli(capsys, "export", run_dir, "-o", "/proc/multilift_x.nc"), "/proc/multilift_x.nc")
     _bad(*_cli(capsys, "model", SCENARIO, "-o", "/proc/multilift_x.xml"), "/proc/multilift_x.xml")
@@ -147,8 +153,12 @@ def test_fault_schema_takes_faults_in_time_order_and_refuses_repeats_and_lost_ta
     loss = {"t_s": 5.0, "kind": "helicopter_loss", "helicopter": 2}
     degrade = {"t_s": 8.0, "kind": "thrust_degradation", "helicopter": 2, "factor": 0.8}
     assert fault_problem(_faults(loss, degrade), 6, 20.0, 0.02)[0] == "faults.2.helicopter"
-    assert fault_problem(_faults(degrade, loss), 6, 20.0, 0.02)[0] == "faults.1.helicopter"  # listed first, happens later
-    assert fault_problem(_faults({**degrade, "t_s": 1.0}, loss), 6, 20.0, 0.02) is None  # degraded, then lost: fine
+    assert (
+        fault_problem(_faults(degrade, loss), 6, 20.0, 0.02)[0] == "faults.1.helicopter"
+    )  # listed first, happens later
+    assert (
+        fault_problem(_faults({**degrade, "t_s": 1.0}, loss), 6, 20.0, 0.02) is None
+    )  # degraded, then lost: fine
     key, _, why = fault_problem(_faults(loss, dict(loss)), 6, 20.0, 0.02)
     assert key == "faults.2" and "repeats faults.1" in why
     brk = {"t_s": 5.0, "kind": "cable_break", "cable": 2}
@@ -158,14 +168,20 @@ def test_fault_schema_takes_faults_in_time_order_and_refuses_repeats_and_lost_ta
 def test_faults_can_be_cleared_shortened_and_swept_from_the_command_line():
     sc = load_scenario("fault_heli_loss_6heli", {"faults": []})
     assert sc.faults == ()
-    short = load_scenario("fault_heli_loss_6heli", {"sim.duration_s": 5.0, "faults.1.t_s": 2.0})  # the unused grid is not checked
+    short = load_scenario(
+        "fault_heli_loss_6heli", {"sim.duration_s": 5.0, "faults.1.t_s": 2.0}
+    )  # the unused grid is not checked
     assert short.faults[0].t_s == 2.0
     from multilift_mj.sweep import plan_sweep
 
-    plan = plan_sweep("fault_heli_loss_6heli", grid={"faults.1.t_s": [1.0, 2.0]}, seeds=1, overrides={"sim.duration_s": 5.0})
+    plan = plan_sweep(
+        "fault_heli_loss_6heli", grid={"faults.1.t_s": [1.0, 2.0]}, seeds=1, overrides={"sim.duration_s": 5.0}
+    )
     assert [c["faults.1.t_s"] for c in plan.cells] == [1.0, 2.0]
     made = {"faults.1.kind": "cable_break", "faults.1.cable": 1}
-    plan = plan_sweep(SCENARIO, grid={"faults.1.t_s": [0.5, 1.0]}, seeds=1, overrides={"sim.duration_s": 2.0, **made})
+    plan = plan_sweep(
+        SCENARIO, grid={"faults.1.t_s": [0.5, 1.0]}, seeds=1, overrides={"sim.duration_s": 2.0, **made}
+    )
     assert {t.scenario["faults"][0]["t_s"] for t in plan.tasks} == {0.5, 1.0}
     assert all(t.scenario["faults"][0]["t_s"] == t.values["faults.1.t_s"] for t in plan.tasks)
 
@@ -192,10 +208,16 @@ def _numbers_from_one(obj, n: int, path: str = "") -> list[str]:
 def two_faults():
     """A thrust fault listed after the helicopter loss it precedes, on a short 6-helicopter
     transport, the loss 3 s before the end (its settled window cannot be measured)."""
-    sc = load_scenario("fault_thrust_degradation_6heli", {
-        "sim.duration_s": 6.0, "faults.1.t_s": 1.0,
-        "faults.2.t_s": 3.0, "faults.2.kind": "helicopter_loss", "faults.2.helicopter": 4,
-    })  # fmt: skip
+    sc = load_scenario(
+        "fault_thrust_degradation_6heli",
+        {
+            "sim.duration_s": 6.0,
+            "faults.1.t_s": 1.0,
+            "faults.2.t_s": 3.0,
+            "faults.2.kind": "helicopter_loss",
+            "faults.2.helicopter": 4,
+        },
+    )
     sc = sc.replace(faults=(sc.faults[1], sc.faults[0]))  # listed out of time order
     return sc, run_scenario(sc)
 
@@ -203,7 +225,12 @@ def two_faults():
 def test_each_fault_reports_its_own_window_and_settings(two_faults):
     sc, res = two_faults
     first, second = res.summary["faults"]
-    assert (first["kind"], first["fault"], second["kind"], second["fault"]) == ("thrust_degradation", 2, "helicopter_loss", 1)
+    assert (first["kind"], first["fault"], second["kind"], second["fault"]) == (
+        "thrust_degradation",
+        2,
+        "helicopter_loss",
+        1,
+    )
     assert first["t_applied_s"] == pytest.approx(1.0) and second["t_applied_s"] == pytest.approx(3.0)
     # the thrust fault's figures come from 1..3 s: measured, not the loss's
     t = res.timeseries["t"]
@@ -239,19 +266,56 @@ def test_every_cable_and_helicopter_number_in_a_summary_counts_from_one(two_faul
 
     tension = np.full((4, 3), 20_000.0)
     tension[:, 1] = 41_100.0  # the issue's 41.1 kN peak on cable 2
-    assert capacity_summary(np.arange(4.0), tension, tension.max(axis=0), 1.0)["capacity_exceeded_cables"] == [2]
+    assert capacity_summary(np.arange(4.0), tension, tension.max(axis=0), 1.0)[
+        "capacity_exceeded_cables"
+    ] == [2]
 
 
 # --------------------------------------------------------------------------- 6. reproducible
 
 
-@pytest.mark.parametrize("kind, target", [("cable_break", "cable"), ("helicopter_loss", "helicopter"), ("thrust_degradation", "helicopter")])
+@pytest.mark.parametrize(
+    "kind, target",
+    [("cable_break", "cable"), ("helicopter_loss", "helicopter"), ("thrust_degradation", "helicopter")],
+)
 def test_every_fault_kind_repeats_bit_for_bit(kind, target):
     fault = {"t_s": 1.0, "kind": kind, target: 1, **({"factor": 0.8} if kind == "thrust_degradation" else {})}
     sc = load_scenario("fault_thrust_degradation_6heli", {"sim.duration_s": 3.0, "faults": [fault]})
     a, b = run_scenario(sc), run_scenario(sc)
     for key in a.timeseries:
         assert a.timeseries[key].tobytes() == b.timeseries[key].tobytes(), key
+
+
+_THRUST_RUN = """
+import hashlib, sys
+from multilift_mj.config import load_scenario
+from multilift_mj.run import run_scenario
+sc = load_scenario("fault_thrust_degradation_6heli", {"sim.duration_s": 2.2, "faults.1.t_s": 2.0})
+ts = run_scenario(sc).timeseries
+print(hashlib.sha256(b"".join(ts[k].tobytes() for k in sorted(ts))).hexdigest())
+"""
+
+
+def test_thrust_degradation_repeats_bit_for_bit_across_processes():
+    """The issue's case: separate processes (their heaps laid out differently, as the hash
+    seed does) gave ProxSuite answers ~1e-9 N apart from the fault step on."""
+    import subprocess
+    import sys
+
+    root = Path(__file__).resolve().parents[1]
+    digests = set()
+    for hash_seed in ("0", "1", "2"):
+        env = {**os.environ, "PYTHONHASHSEED": hash_seed, "PYTHONPATH": str(root)}
+        out = subprocess.run(
+            [sys.executable, "-c", _THRUST_RUN],
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=600,
+            check=True,
+        )
+        digests.add(out.stdout.strip().splitlines()[-1])
+    assert len(digests) == 1, digests
 
 
 # --------------------------------------------------------------------------- 9. seeds
@@ -305,7 +369,12 @@ def test_every_command_refuses_a_damaged_run_folder_naming_the_file(capsys, run_
     }
     for name, (changes, word) in cases.items():
         folder = _copy_run(run_dir, tmp_path / name, **changes)
-        for cmd in (["plot", folder], ["render", folder], ["export", folder, "--format", "csv"], ["view", folder, "--max-frames", "1"]):
+        for cmd in (
+            ["plot", folder],
+            ["render", folder],
+            ["export", folder, "--format", "csv"],
+            ["view", folder, "--max-frames", "1"],
+        ):
             _bad(*_cli(capsys, *cmd), "timeseries.npz", word)
         assert not (folder / "timeseries.csv").exists() and not (folder / "plots").exists()
     listed = _copy_run(run_dir, tmp_path / "listed")
@@ -360,7 +429,9 @@ def test_names_are_printable_and_fit_a_file_name(tmp_path):
     for name in ("a\nb", "tab\there", "x" * (MAX_NAME_BYTES + 1), "é" * (MAX_NAME_BYTES // 2 + 1)):
         with pytest.raises(ConfigError, match="scenario.name"):
             load_scenario(SCENARIO, {"scenario.name": name})
-    assert load_scenario(SCENARIO, {"scenario.name": "x" * MAX_NAME_BYTES}).scenario.name == "x" * MAX_NAME_BYTES
+    assert (
+        load_scenario(SCENARIO, {"scenario.name": "x" * MAX_NAME_BYTES}).scenario.name == "x" * MAX_NAME_BYTES
+    )
 
 
 def test_a_scenario_file_that_sets_nothing_is_refused(capsys, tmp_path):
@@ -394,15 +465,25 @@ def test_a_scheduler_that_is_not_dask_is_refused_in_seconds_leaving_nothing(tmp_
     monkeypatch.setenv("MULTILIFT_DASK_CONNECT_TIMEOUT_S", "1")
     bad_file = tmp_path / "sched.json"
     bad_file.write_text("{not json")
-    cases = [(f"tcp://127.0.0.1:{srv.server_port}", "within 1 s"), (str(bad_file), "not a Dask scheduler file"),
-             (str(tmp_path / "missing.json"), "no such scheduler file")]  # fmt: skip
+    cases = [
+        (f"tcp://127.0.0.1:{srv.server_port}", "within 1 s"),
+        (str(bad_file), "not a Dask scheduler file"),
+        (str(tmp_path / "missing.json"), "no such scheduler file"),
+    ]
     try:
         for sched, words in cases:
             out = tmp_path / "sweep"
             t0 = time.perf_counter()
             with pytest.raises(ConfigError, match=words):
-                run_sweep(SCENARIO, grid={"wind.speed_mps": [1.0]}, seeds=1, overrides={"sim.duration_s": 0.1},
-                          scheduler=sched, out_dir=out, progress=False)  # fmt: skip
+                run_sweep(
+                    SCENARIO,
+                    grid={"wind.speed_mps": [1.0]},
+                    seeds=1,
+                    overrides={"sim.duration_s": 0.1},
+                    scheduler=sched,
+                    out_dir=out,
+                    progress=False,
+                )
             assert time.perf_counter() - t0 < 10.0 and not out.exists()  # no lock, no folder
     finally:
         srv.shutdown()
@@ -418,10 +499,12 @@ def test_a_scheduler_that_is_not_dask_is_refused_in_seconds_leaving_nothing(tmp_
 _FAULT = st.fixed_dictionaries(
     {"t_s": st.one_of(st.floats(-1.0, 25.0), st.just(math.nan)), "kind": st.sampled_from([*KINDS, "meteor"])},
     optional={
-        "cable": st.integers(-1, 8), "helicopter": st.integers(-1, 8), "factor": st.floats(0.0, 1.2),
+        "cable": st.integers(-1, 8),
+        "helicopter": st.integers(-1, 8),
+        "factor": st.floats(0.0, 1.2),
         "detection_delay_s": st.floats(-1.0, 30.0),
     },
-)  # fmt: skip
+)
 
 
 @settings(max_examples=200, deadline=None)

@@ -66,7 +66,9 @@ def recovery_time(t: np.ndarray, ok: np.ndarray, t0: float) -> float | None:
     if not len(ok) or not ok[-1]:
         return None
     bad = np.flatnonzero(~ok)
-    return 0.0 if not bad.size else max(0.0, float(t[bad[-1] + 1] - t0))  # the last sample is ok: bad[-1] + 1 exists
+    return (
+        0.0 if not bad.size else max(0.0, float(t[bad[-1] + 1] - t0))
+    )  # the last sample is ok: bad[-1] + 1 exists
 
 
 def time_above(t: np.ndarray, x: np.ndarray, bound: float, t_end: float) -> float:
@@ -78,7 +80,9 @@ def time_above(t: np.ndarray, x: np.ndarray, bound: float, t_end: float) -> floa
     return float(np.sum(interval[np.where(np.isnan(x), True, x > bound)]))
 
 
-def _recovered(diverged: bool, rt: float | None, within: bool | None, required: float, sep_after: float | None) -> bool | None:
+def _recovered(
+    diverged: bool, rt: float | None, within: bool | None, required: float, sep_after: float | None
+) -> bool | None:
     """The `recovered` flag: False on a measured failure (diverged, a settled tension over
     its capacity, too close after re-spacing); None when the window is too short to
     measure what it needs (no settled samples, no samples after re-spacing); else whether
@@ -93,7 +97,14 @@ def _recovered(diverged: bool, rt: float | None, within: bool | None, required: 
 def fault_order(records: list) -> list[int]:
     """Indices of `records` in the order their faults happened (applied time, then the
     scenario's time, then the scenario's order)."""
-    return sorted(range(len(records)), key=lambda k: (records[k].t_applied if math.isfinite(records[k].t_applied) else math.inf, records[k].fault.t_s, k))
+    return sorted(
+        range(len(records)),
+        key=lambda k: (
+            records[k].t_applied if math.isfinite(records[k].t_applied) else math.inf,
+            records[k].fault.t_s,
+            k,
+        ),
+    )
 
 
 def fault_summaries(sim: "Simulation", ts: dict[str, np.ndarray], diverged: bool) -> list[dict[str, Any]]:
@@ -101,15 +112,24 @@ def fault_summaries(sim: "Simulation", ts: dict[str, np.ndarray], diverged: bool
     number in the scenario's [[faults]], cables and helicopters count from 1."""
     t = ts["t"]
     pos_err = np.linalg.norm(ts["payload_pos_des"] - ts["payload_pos"], axis=1)
-    att_err = np.degrees(np.linalg.norm(frames.wrap_angle(ts["payload_euler_des"] - ts["payload_euler"]), axis=1))
+    att_err = np.degrees(
+        np.linalg.norm(frames.wrap_angle(ts["payload_euler_des"] - ts["payload_euler"]), axis=1)
+    )
     records = sim.faults.records
     t_run_end = float(t[-1]) if len(t) else 0.0
     out = []
     for pos, k in enumerate(order := fault_order(records)):
         rec = records[k]
         f = rec.fault
-        entry: dict[str, Any] = {"fault": k + 1, "t_s": f.t_s, "kind": f.kind, ("cable" if f.kind == "cable_break" else "helicopter"): f.index + 1,
-                                 "label": f.label(), "t_applied_s": _fin(rec.t_applied), "t_detected_s": _fin(rec.t_detected)}  # fmt: skip
+        entry: dict[str, Any] = {
+            "fault": k + 1,
+            "t_s": f.t_s,
+            "kind": f.kind,
+            ("cable" if f.kind == "cable_break" else "helicopter"): f.index + 1,
+            "label": f.label(),
+            "t_applied_s": _fin(rec.t_applied),
+            "t_detected_s": _fin(rec.t_detected),
+        }
         if f.kind == "thrust_degradation":
             entry["factor"] = f.factor
         if f.detection_delay_s:
@@ -120,16 +140,39 @@ def fault_summaries(sim: "Simulation", ts: dict[str, np.ndarray], diverged: bool
             continue
         # The window: from this fault to the next one that happened later (faults applied
         # at the same step share theirs), or the end of the run.
-        t_end = min((records[j].t_applied for j in order[pos + 1 :] if records[j].t_applied > rec.t_applied), default=math.inf)
+        t_end = min(
+            (records[j].t_applied for j in order[pos + 1 :] if records[j].t_applied > rec.t_applied),
+            default=math.inf,
+        )
         earlier = [records[j] for j in order if records[j].t_applied <= rec.t_applied]
-        entry.update(_window_figures(sim, ts, rec, earlier, (t >= rec.t_applied) & (t < t_end) & np.isfinite(pos_err), pos_err, att_err,
-                                     min(t_end, t_run_end), diverged))  # fmt: skip
+        entry.update(
+            _window_figures(
+                sim,
+                ts,
+                rec,
+                earlier,
+                (t >= rec.t_applied) & (t < t_end) & np.isfinite(pos_err),
+                pos_err,
+                att_err,
+                min(t_end, t_run_end),
+                diverged,
+            )
+        )
         out.append(entry)
     return out
 
 
-def _window_figures(sim: "Simulation", ts: dict[str, np.ndarray], rec: Any, earlier: list, w: np.ndarray, pos_err: np.ndarray, att_err: np.ndarray,
-                    t_stop: float, diverged: bool) -> dict[str, Any]:  # fmt: skip
+def _window_figures(
+    sim: "Simulation",
+    ts: dict[str, np.ndarray],
+    rec: Any,
+    earlier: list,
+    w: np.ndarray,
+    pos_err: np.ndarray,
+    att_err: np.ndarray,
+    t_stop: float,
+    diverged: bool,
+) -> dict[str, Any]:
     """The figures of one fault over its window `w` (samples), given the faults applied by then."""
     required = float(sim.sc.control.min_separation_m)
     t_max = float(sim.sc.control.tension_max_N)
@@ -146,16 +189,28 @@ def _window_figures(sim: "Simulation", ts: dict[str, np.ndarray], rec: Any, earl
     tension = ts["tension"][w]
     settled = tw >= rec.t_applied + SETTLE_S
     peak = [(_fin(np.nanmax(tension[:, i])) if in_team[i] and len(tension) else None) for i in range(sim.n)]
-    peak_settled = [(_fin(np.nanmax(tension[settled, i])) if in_team[i] and settled.any() else None) for i in range(sim.n)]
-    above = [time_above(tw, tension[:, i], bounds[i], t_stop) if in_team[i] and len(tw) else None for i in range(sim.n)]
-    above_settled = [time_above(tw[settled], tension[settled, i], bounds[i], t_stop) if in_team[i] and settled.any() else None for i in range(sim.n)]
+    peak_settled = [
+        (_fin(np.nanmax(tension[settled, i])) if in_team[i] and settled.any() else None) for i in range(sim.n)
+    ]
+    above = [
+        time_above(tw, tension[:, i], bounds[i], t_stop) if in_team[i] and len(tw) else None
+        for i in range(sim.n)
+    ]
+    above_settled = [
+        time_above(tw[settled], tension[settled, i], bounds[i], t_stop)
+        if in_team[i] and settled.any()
+        else None
+        for i in range(sim.n)
+    ]
     hp = ts["heli_pos"][w]
     team = np.flatnonzero(in_team)
     seps = [np.linalg.norm(hp[:, i] - hp[:, j], axis=1) for a, i in enumerate(team) for j in team[a + 1 :]]
     sep = np.min(np.vstack(seps), axis=0) if seps else np.full(len(tw), np.nan)
     t_det = rec.t_detected if math.isfinite(rec.t_detected) else rec.t_applied
     late = tw >= t_det + RESPACE_S
-    within = bool(all(p is None or p <= b for p, b in zip(peak_settled, bounds))) if settled.any() else None  # unmeasured: None
+    within = (
+        bool(all(p is None or p <= b for p, b in zip(peak_settled, bounds))) if settled.any() else None
+    )  # unmeasured: None
     sep_after = _fin(np.nanmin(sep[late])) if late.any() else None
     return dict(
         peak_pos_err_m=_fin(np.nanmax(pe)) if len(pe) else None,
@@ -167,11 +222,15 @@ def _window_figures(sim: "Simulation", ts: dict[str, np.ndarray], rec: Any, earl
         capacity_N=[float(b) if in_team[i] else None for i, b in enumerate(bounds)],
         time_above_capacity_s=above,
         time_above_capacity_settled_s=above_settled,
-        transient_within_capacity=bool(all(p is None or p <= b for p, b in zip(peak, bounds))) if len(tw) else None,
+        transient_within_capacity=bool(all(p is None or p <= b for p, b in zip(peak, bounds)))
+        if len(tw)
+        else None,
         tensions_within_capacity=within,
         min_separation_m=_fin(np.nanmin(sep)) if np.isfinite(sep).any() else None,
         min_separation_after_respacing_m=sep_after,
-        cable_angle_deg_after=_fin(rec.cable_angle_deg),  # as this fault's detection set it (None: not detected in the run)
+        cable_angle_deg_after=_fin(
+            rec.cable_angle_deg
+        ),  # as this fault's detection set it (None: not detected in the run)
         attitude_trim_deg=list(rec.trim_deg) if rec.trim_deg is not None else None,
         schedule_delay_s=rec.schedule_delay_s,
         recovered=_recovered(diverged, rt, within, required, sep_after),

@@ -52,13 +52,20 @@ def resolve_scheduler(scheduler: str) -> str:
         try:
             info = json.loads(open(scheduler, encoding="utf-8").read())
         except (OSError, UnicodeDecodeError, ValueError) as e:
-            raise ConfigError(f"--scheduler {scheduler}: not a Dask scheduler file ({type(e).__name__}: {e})") from None
+            raise ConfigError(
+                f"--scheduler {scheduler}: not a Dask scheduler file ({type(e).__name__}: {e})"
+            ) from None
         address = info.get("address") if isinstance(info, dict) else None
         if not isinstance(address, str) or "://" not in address:
-            raise ConfigError(f"--scheduler {scheduler}: not a Dask scheduler file (no \"address\" like tcp://host:8786)")
+            raise ConfigError(
+                f'--scheduler {scheduler}: not a Dask scheduler file (no "address" like tcp://host:8786)'
+            )
         return address
     if "://" not in scheduler:
-        raise ConfigError(f"--scheduler {scheduler}: no such scheduler file, and not an address like tcp://host:8786 (or 'local')")
+        raise ConfigError(
+            f"--scheduler {scheduler}: no such scheduler file, "
+            "and not an address like tcp://host:8786 (or 'local')"
+        )
     return scheduler
 
 
@@ -69,7 +76,9 @@ def _host_port(address: str, scheduler: str) -> tuple[str, int]:
     except ValueError:
         port = None
     if not parts.hostname or port is None:
-        raise ConfigError(f"--scheduler {scheduler}: {address!r} names no host and port (expected tcp://host:8786)")
+        raise ConfigError(
+            f"--scheduler {scheduler}: {address!r} names no host and port (expected tcp://host:8786)"
+        )
     return parts.hostname, port
 
 
@@ -85,16 +94,26 @@ def probe_handshake(address: str, scheduler: str, timeout_s: float) -> None:
             while len(head) < 8:
                 chunk = s.recv(8 - len(head))
                 if not chunk:
-                    raise ConfigError(f"--scheduler {scheduler}: {address} closed the connection without a Dask handshake (not a Dask scheduler?)")
+                    raise ConfigError(
+                        f"--scheduler {scheduler}: {address} closed the connection "
+                        "without a Dask handshake (not a Dask scheduler?)"
+                    )
                 head += chunk
     except socket.timeout:
-        raise ConfigError(f"--scheduler {scheduler}: no Dask scheduler answered at {address} within {timeout_s:g} s "
-                          f"(not a Dask scheduler, or unreachable; ${TIMEOUT_ENV} sets the wait)") from None  # fmt: skip
+        raise ConfigError(
+            f"--scheduler {scheduler}: no Dask scheduler answered at {address} within {timeout_s:g} s "
+            f"(not a Dask scheduler, or unreachable; ${TIMEOUT_ENV} sets the wait)"
+        ) from None
     except OSError as e:
-        raise ConfigError(f"--scheduler {scheduler}: cannot connect to {address} ({e.strerror or type(e).__name__})") from None
+        raise ConfigError(
+            f"--scheduler {scheduler}: cannot connect to {address} ({e.strerror or type(e).__name__})"
+        ) from None
     (n,) = struct.unpack("<Q", head)
     if not 0 < n <= MAX_HANDSHAKE_BYTES:
-        raise ConfigError(f"--scheduler {scheduler}: {address} does not speak Dask's protocol (its first bytes are {head!r})")
+        raise ConfigError(
+            f"--scheduler {scheduler}: {address} does not speak Dask's protocol "
+            f"(its first bytes are {head!r})"
+        )
 
 
 def check_scheduler(scheduler: str | None) -> tuple[str, float]:
