@@ -120,11 +120,76 @@ def load_summary_file(path: Path) -> dict[str, Any]:
         raise RunFolderError(f"{path}: not valid JSON ({_one_line(e)})") from None
     if not isinstance(obj, dict):
         raise RunFolderError(f"{path}: a {type(obj).__name__}, expected a JSON object (the run's summary)")
-    if "config" in obj and not isinstance(obj["config"], dict):
-        raise RunFolderError(
-            f"{path}: config is a {type(obj['config']).__name__}, expected an object (the resolved scenario)"
-        )
+    check_summary(obj, path)
     return obj
+
+
+def _is_number(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def _is_count(v: Any, n: int | None) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool) and v >= 1 and (n is None or v <= n)
+
+
+#: The entries of summary.json the commands read (plots, render, view, export), with what
+#: each must be when present: a hand-edited or damaged one is refused naming the entry.
+_CONTROL_NUMBERS = ("tension_max_N", "tension_min_N", "min_separation_m")
+
+
+def check_summary(obj: dict[str, Any], path: str | Path, n: int | None = None) -> None:
+    """RunFolderError unless the entries of summary `obj` that the commands read have
+    their types (None allowed where a run writes null); `n`: the helicopters of the run,
+    which every helicopter / cable number in `faults` must lie within (from 1)."""
+
+    def bad(key: str, want: str) -> RunFolderError:
+        return RunFolderError(f"{path}: {key} = {_short(key, obj)}; expected {want}")
+
+    def _short(key: str, root: Any) -> str:
+        v: Any = root
+        for part in key.replace("]", "").replace("[", ".").split("."):
+            v = v[int(part)] if isinstance(v, list) else v[part]
+        return " ".join(json.dumps(v).split())[:60]
+
+    cfg = obj.get("config")
+    if cfg is not None and not isinstance(cfg, dict):
+        raise bad("config", "an object (the resolved scenario)")
+    if cfg and "control" in cfg and not isinstance(cfg["control"], dict):
+        raise bad("config.control", "an object")
+    ctrl = (cfg or {}).get("control") or {}
+    for k in _CONTROL_NUMBERS:  # a run writes each as a number (tension_min_N may be null)
+        if k in ctrl and not (_is_number(ctrl[k]) or (ctrl[k] is None and k == "tension_min_N")):
+            raise bad(f"config.control.{k}", "a number")
+    if "stability_code" in obj and not _is_number(obj["stability_code"]):  # every run writes one
+        raise bad("stability_code", "a number")
+    fallback = obj.get("allocation_fallback_steps")
+    if fallback is not None and not _is_number(fallback):
+        raise bad("allocation_fallback_steps", "a number or null")
+    heli = obj.get("n_helicopters")
+    if heli is not None and not (_is_count(heli, None) and (n is None or heli == n)):
+        raise bad("n_helicopters", f"{n}, the helicopters of timeseries.npz" if n else "an integer >= 1")
+    if obj.get("seed") is not None and not (
+        isinstance(obj["seed"], int) and not isinstance(obj["seed"], bool)
+    ):
+        raise bad("seed", "an integer")
+    faults = obj.get("faults")
+    if faults is None:
+        return
+    if not isinstance(faults, list):
+        raise bad("faults", "a list (one object per fault)")
+    for i, f in enumerate(faults):
+        if not isinstance(f, dict):
+            raise bad(f"faults[{i}]", "an object")
+        if f.get("t_applied_s") is not None and not _is_number(f["t_applied_s"]):
+            raise bad(f"faults[{i}].t_applied_s", "a number of seconds or null")
+        for k in ("label", "kind"):
+            if f.get(k) is not None and not isinstance(f[k], str):
+                raise bad(f"faults[{i}].{k}", "a string")
+        if f.get("kind") == "helicopter_loss" and "helicopter" not in f:
+            raise RunFolderError(f"{path}: faults[{i}] is a helicopter_loss without its helicopter")
+        for k in ("helicopter", "cable"):
+            if k in f and not _is_count(f[k], n):
+                raise bad(f"faults[{i}].{k}", f"a {k} number from 1{f' to {n}' if n else ''}")
 
 
 def load_run_folder(
@@ -141,6 +206,7 @@ def load_run_folder(
     ts = _load_npz(npz)
     check_timeseries(ts, npz, need)
     summary = load_summary_file(folder / "summary.json")
+    check_summary(summary, folder / "summary.json", ts["heli_pos"].shape[1])
     if "qpos" in need and not (folder / "model.xml").is_file():
         raise RunFolderError(f"{folder}: no model.xml (replaying qpos needs the model it was recorded with)")
     return ts, summary

@@ -12,6 +12,10 @@ import http.server
 import json
 import math
 import os
+import signal
+import socket
+import subprocess
+import sys
 import threading
 import time
 from pathlib import Path
@@ -122,24 +126,67 @@ def test_unwritable_targets_are_refused_before_any_work(capsys, run_dir, tmp_pat
     _bad(*_cli(capsys, "export", run_dir, "-o", "/proc/multilift_x.nc"), "/proc/multilift_x.nc")
     _bad(*_cli(capsys, "model", SCENARIO, "-o", "/proc/multilift_x.xml"), "/proc/multilift_x.xml")
     _bad(*_cli(capsys, "wind", "--duration", "1", "--out", "/proc/multilift_wind"), "/proc/multilift_wind")
+    others = (  # every other command with an output: refused before its work
+        ["study", "li2014", "--out", "/proc/multilift_x"],
+        ["analyze", "geometry", "--out", "/proc/multilift_x"],
+        ["validate", "--quick", "--out", "/proc/multilift_x"],
+        ["bench", "--quick", "-o", "/proc/multilift_x.json"],
+        ["view", SCENARIO, "--out", "/proc/multilift_x"],
+        ["sweep", SCENARIO, "--grid", "wind.speed_mps=1", "--seeds", "1", "--out", "/proc/multilift_x"],
+        ["render", run_dir, "-o", "/proc/multilift_x.mp4"],
+        ["export", run_dir, "--format", "csv", "-o", "/sys/multilift_x.csv"],
+    )
+    for cmd in others:
+        t0 = time.perf_counter()
+        _bad(*_cli(capsys, *cmd), "multilift_x", "cannot write")
+        assert time.perf_counter() - t0 < 5.0, cmd
     plots_file = _copy_run(run_dir, tmp_path / "r")
     (plots_file / "plots").write_text("not a folder")
     _bad(*_cli(capsys, "plot", plots_file), "plots", "not a folder")
     assert not list(Path("/proc").glob(".multilift-probe*"))
 
 
+def _long_run(run_dir: Path, dest: Path, repeats: int) -> Path:
+    """A copy of run_dir whose series are `repeats` times as long (t keeps increasing)."""
+    with np.load(run_dir / "timeseries.npz") as z:
+        arrays = {k: z[k] for k in z.files}
+    t = arrays["t"]
+    step = float(t[-1] - t[0]) + float(t[1] - t[0])
+    longer = {k: np.concatenate([a] * repeats) for k, a in arrays.items() if k != "t"}
+    longer["t"] = np.concatenate([t + i * step for i in range(repeats)])
+    return _copy_run(run_dir, dest, **longer)
+
+
 def test_a_fifo_whose_reader_closes_is_bad_output(capsys, run_dir, tmp_path):
+    """The reader takes one byte and closes while the writer is blocked on a full pipe
+    (the CSV is far larger than the 64 KiB pipe buffer): a broken pipe, every time."""
+    big = _long_run(run_dir, tmp_path / "big", 200)
     fifo = tmp_path / "fifo"
     os.mkfifo(fifo)
+    got = []
 
     def reader():
         with open(fifo, "rb") as fh:
-            fh.read(1)  # then close: the writer meets a broken pipe
+            got.append(fh.read(1))  # then close: the writer meets a broken pipe
 
     th = threading.Thread(target=reader)
     th.start()
-    _bad(*_cli(capsys, "export", run_dir, "--format", "csv", "-o", fifo), "reader closed")
+    _bad(*_cli(capsys, "export", big, "--format", "csv", "-o", fifo), str(fifo), "reader closed")
     th.join(5)
+    assert got == [b"t"] and not th.is_alive()  # the CSV's first byte, and the reader is done
+    assert sorted(p.name for p in big.iterdir()) == ["model.xml", "summary.json", "timeseries.npz"]
+
+
+def test_a_physics_step_longer_than_the_run_is_refused(capsys, tmp_path):
+    """sim.physics_dt_s > sim.duration_s (an earlier round's case): one line naming the
+    key, nothing written."""
+    out = tmp_path / "out"
+    rc, err = _cli(
+        capsys, "run", SCENARIO, "--set", "sim.physics_dt_s=0.02", "--set", "sim.duration_s=0.01",
+        "--no-plots", "--out", out,
+    )  # fmt: skip
+    _bad(rc, err, "sim.duration_s = 0.01", "one control step")
+    assert not out.exists()
 
 
 # --------------------------------------------------------------------------- 3. faults
@@ -208,17 +255,12 @@ def _numbers_from_one(obj, n: int, path: str = "") -> list[str]:
 def two_faults():
     """A thrust fault listed after the helicopter loss it precedes, on a short 6-helicopter
     transport, the loss 3 s before the end (its settled window cannot be measured)."""
+    thrust = {"t_s": 1.0, "kind": "thrust_degradation", "helicopter": 1, "factor": 0.9}
+    loss = {"t_s": 3.0, "kind": "helicopter_loss", "helicopter": 4}
     sc = load_scenario(
-        "fault_thrust_degradation_6heli",
-        {
-            "sim.duration_s": 6.0,
-            "faults.1.t_s": 1.0,
-            "faults.2.t_s": 3.0,
-            "faults.2.kind": "helicopter_loss",
-            "faults.2.helicopter": 4,
-        },
-    )
-    sc = sc.replace(faults=(sc.faults[1], sc.faults[0]))  # listed out of time order
+        "fault_thrust_degradation_6heli", {"sim.duration_s": 6.0, "faults": [loss, thrust]}
+    )  # listed out of time order
+    assert [f.kind for f in sc.faults] == ["helicopter_loss", "thrust_degradation"]
     return sc, run_scenario(sc)
 
 
@@ -245,6 +287,31 @@ def test_each_fault_reports_its_own_window_and_settings(two_faults):
     # seconds above capacity: per cable, never more than the window
     for f, span in ((first, 2.0), (second, 3.0)):
         assert all(s is None or 0.0 <= s <= span + 1e-9 for s in f["time_above_capacity_s"])
+
+
+def test_faults_at_the_same_time_each_have_their_figures():
+    """Two faults at the same t_s (the issue: the first one's figures were all null) share
+    one window: both measured, both over the same samples."""
+    sc = load_scenario(
+        "fault_thrust_degradation_6heli",
+        {
+            "sim.duration_s": 3.0,
+            "faults": [
+                {"t_s": 1.0, "kind": "thrust_degradation", "helicopter": 2, "factor": 0.9},
+                {"t_s": 1.0, "kind": "cable_break", "cable": 5},
+            ],
+        },
+    )
+    a, b = run_scenario(sc).summary["faults"]
+    assert {a["fault"], b["fault"]} == {1, 2} and a["t_applied_s"] == b["t_applied_s"] == pytest.approx(1.0)
+    for key in ("peak_pos_err_m", "peak_att_err_deg", "peak_tension_N", "time_above_capacity_s"):
+        assert a[key] is not None and a[key] == b[key], key
+    for f in (a, b):  # cable 5 broke in the window: out of the team; the other five measured
+        assert f["peak_tension_N"][4] is None and all(
+            p is not None for i, p in enumerate(f["peak_tension_N"]) if i != 4
+        )
+        assert f["cable_angle_deg_after"] is not None
+        assert f["capacity_N"][1] < f["capacity_N"][0]  # the degraded helicopter's bound holds in both
 
 
 def test_unmeasured_fault_figures_are_null_not_false(two_faults):
@@ -304,7 +371,7 @@ def test_thrust_degradation_repeats_bit_for_bit_across_processes():
 
     root = Path(__file__).resolve().parents[1]
     digests = set()
-    for hash_seed in ("0", "1", "2"):
+    for hash_seed in ("0", "1", "2", "3", "4", "5"):  # the issue's six repeats
         env = {**os.environ, "PYTHONHASHSEED": hash_seed, "PYTHONPATH": str(root)}
         out = subprocess.run(
             [sys.executable, "-c", _THRUST_RUN],
@@ -381,6 +448,25 @@ def test_every_command_refuses_a_damaged_run_folder_naming_the_file(capsys, run_
     (listed / "summary.json").write_text("[1, 2, 3]")
     for cmd in (["plot", listed], ["export", listed]):
         _bad(*_cli(capsys, *cmd), "summary.json", "JSON object")
+    for name, text, words in (
+        ("corrupt", "{bad", ("summary.json", "not valid JSON")),
+        (
+            "typed",
+            '{"config": {"control": {"tension_max_N": "x"}}}',
+            ("config.control.tension_max_N", "number"),
+        ),
+        ("lost9", '{"faults": [{"kind": "helicopter_loss", "helicopter": 9}]}', ("faults[0].helicopter",)),
+    ):
+        folder = _copy_run(run_dir, tmp_path / name)
+        (folder / "summary.json").write_text(text)
+        for cmd in (
+            ["plot", folder],
+            ["render", folder],
+            ["export", folder],
+            ["view", folder, "--max-frames", "1"],
+        ):
+            _bad(*_cli(capsys, *cmd), "summary.json", *words)
+        assert sorted(p.name for p in folder.iterdir()) == ["model.xml", "summary.json", "timeseries.npz"]
     truncated = _copy_run(run_dir, tmp_path / "truncated")
     data = (truncated / "timeseries.npz").read_bytes()
     (truncated / "timeseries.npz").write_bytes(data[: len(data) // 2])
@@ -392,6 +478,69 @@ def test_the_loader_knows_every_array_the_recorder_writes(run_dir):
     assert REQUIRED == TIMESERIES_KEYS
     ts, summary = load_run_folder(run_dir)
     assert set(ts) <= set(SAMPLE_SHAPES) | {"t"} and isinstance(summary, dict)
+
+
+_SCALAR = st.none() | st.booleans() | st.integers(-3, 12) | st.floats(allow_nan=False) | st.text(max_size=3)
+_JSON = (
+    _SCALAR
+    | st.lists(_SCALAR, max_size=3)
+    | st.dictionaries(st.text(max_size=3), _SCALAR | st.lists(_SCALAR, max_size=2), max_size=3)
+)
+_FAULT_ENTRY = st.fixed_dictionaries(
+    {},
+    optional={k: _JSON for k in ("t_applied_s", "label", "kind", "helicopter", "cable")}
+    | {"kind": st.sampled_from(["helicopter_loss", "cable_break", "thrust_degradation"])},
+)
+_SUMMARY = st.fixed_dictionaries(
+    {},
+    optional={
+        "config": st.fixed_dictionaries(
+            {},
+            optional={
+                "control": st.fixed_dictionaries(
+                    {}, optional={k: _JSON for k in ("tension_max_N", "tension_min_N", "min_separation_m")}
+                )
+                | _JSON
+            },
+        )
+        | _JSON,
+        "faults": st.lists(_FAULT_ENTRY | _JSON, max_size=3) | _JSON,
+        **{
+            k: _JSON
+            for k in ("n_helicopters", "stability_code", "seed", "scenario", "allocation_fallback_steps")
+        },
+    },
+)
+
+
+@settings(max_examples=150, deadline=None)
+@given(_SUMMARY)
+def test_a_summary_the_loader_accepts_is_one_every_reader_can_use(run_dir, summary):
+    """Whatever summary.json holds, the loader refuses it naming summary.json, or what the
+    plots, render and view read from it is usable (no exception of theirs: exit 1)."""
+    import tempfile
+
+    from multilift_mj.plots import _Run
+
+    folder = Path(tempfile.mkdtemp(dir=run_dir.parent))
+    for name in ("model.xml", "timeseries.npz"):
+        (folder / name).symlink_to(run_dir / name)
+    (folder / "summary.json").write_text(json.dumps(summary))
+    try:
+        load_run_folder(folder)
+    except RunFolderError as e:
+        assert str(folder / "summary.json") in str(e) and "\n" not in str(e)
+        return
+    run = _Run(folder)  # the plots' reading: numbers, the subtitle, the fault marks
+    assert run.subtitle() and isinstance(run.stopped_early, bool)
+    assert isinstance(run.tension_max, float) and isinstance(run.min_sep, float)
+    n = run.ts["heli_pos"].shape[1]
+    for f in run.summary.get("faults") or []:
+        str(f.get("label", f.get("kind", "fault")))
+        t_f = f.get("t_applied_s")
+        assert t_f is None or isinstance(t_f, (int, float))
+        if f.get("kind") == "helicopter_loss" and "helicopter" in f:
+            assert 1 <= int(f["helicopter"]) <= n  # render peels this helicopter's geoms away
 
 
 # --------------------------------------------------------------------------- 7. bounds
@@ -445,6 +594,23 @@ def test_a_scenario_file_that_sets_nothing_is_refused(capsys, tmp_path):
 # --------------------------------------------------------------------------- 4. sweep tables
 
 
+def test_tables_md_prints_two_close_grid_values_as_two_columns():
+    """The issue's case: a sweep over faults.1.t_s = 1.0000001, 1.0000002 printed both
+    columns of tables.md as "1"."""
+    from multilift_mj.sweep.report import build_tables
+
+    grid = {"wind.speed_mps": [0.0], "faults.1.t_s": [1.0000001, 1.0000002]}
+    rows = [
+        {"status": "ok", "wind.speed_mps": 0.0, "faults.1.t_s": t, "stability_code": 0,
+         "mean_pos_err_m": err, "mean_att_err_deg": 0.5}
+        for t, err in ((1.0000001, 0.25), (1.0000002, 0.75))
+    ]  # fmt: skip
+    text = build_tables(rows, grid)
+    head = [ln for ln in text.splitlines() if ln.startswith("| ") and "stat" in ln][0]
+    assert head.split(" | ")[2:] == ["1.0000001", "1.0000002 |"], head
+    assert "| 0.250 | 0.750 |" in text  # each cell under its own value
+
+
 def test_sweep_tables_tell_close_grid_values_apart():
     from multilift_mj.sweep.report import _value_label
 
@@ -465,8 +631,12 @@ def test_a_scheduler_that_is_not_dask_is_refused_in_seconds_leaving_nothing(tmp_
     monkeypatch.setenv("MULTILIFT_DASK_CONNECT_TIMEOUT_S", "1")
     bad_file = tmp_path / "sched.json"
     bad_file.write_text("{not json")
+    with socket.socket() as closed:  # a port nothing listens on
+        closed.bind(("127.0.0.1", 0))
+        free_port = closed.getsockname()[1]
     cases = [
         (f"tcp://127.0.0.1:{srv.server_port}", "within 1 s"),
+        (f"tcp://127.0.0.1:{free_port}", "cannot connect"),
         (str(bad_file), "not a Dask scheduler file"),
         (str(tmp_path / "missing.json"), "no such scheduler file"),
     ]
@@ -492,6 +662,65 @@ def test_a_scheduler_that_is_not_dask_is_refused_in_seconds_leaving_nothing(tmp_
 
     with pytest.raises(ConfigError, match="MULTILIFT_DASK_CONNECT_TIMEOUT_S"):
         connect_timeout_s()
+
+
+def test_the_cli_refuses_an_http_server_as_scheduler_in_seconds_and_honours_ctrl_c(tmp_path):
+    """The issue's hang, as the user meets it: `multilift sweep … --scheduler tcp://HTTP`
+    with the default timeout is one line, exit 2, in seconds; with a long timeout,
+    Ctrl-C during the wait exits 130 at once. Neither leaves a folder or a lock."""
+    pytest.importorskip("distributed")
+    srv = http.server.ThreadingHTTPServer(("127.0.0.1", 0), http.server.BaseHTTPRequestHandler)
+    srv.daemon_threads = True
+    threading.Thread(target=srv.serve_forever, daemon=True).start()
+    cmd = [
+        sys.executable,
+        "-m",
+        "multilift_mj",
+        "sweep",
+        SCENARIO,
+        "--grid",
+        "wind.speed_mps=1",
+        "--seeds",
+        "1",
+    ]
+    cmd += ["--set", "sim.duration_s=0.1", "--scheduler", f"tcp://127.0.0.1:{srv.server_port}"]
+    env = {k: v for k, v in os.environ.items() if k != "MULTILIFT_DASK_CONNECT_TIMEOUT_S"}
+    try:
+        t0 = time.perf_counter()
+        done = subprocess.run(
+            [*cmd, "--out", str(tmp_path / "a")], env=env, capture_output=True, text=True, timeout=60
+        )
+        took = time.perf_counter() - t0
+        err = [ln for ln in done.stderr.splitlines() if ln.strip()]
+        _bad(done.returncode, err, f"tcp://127.0.0.1:{srv.server_port}", "no Dask scheduler answered", "5 s")
+        assert took < 30.0 and not (tmp_path / "a").exists()  # 5 s and the start-up; it hung > 180 s
+        env["MULTILIFT_DASK_CONNECT_TIMEOUT_S"] = "300"
+        proc = subprocess.Popen(
+            [*cmd, "--out", str(tmp_path / "b")], env=env, stderr=subprocess.PIPE, text=True
+        )
+        for _ in range(300):  # until it waits on the server's handshake
+            time.sleep(0.1)
+            if proc.poll() is not None or _connected(srv.server_port, proc.pid):
+                break
+        assert proc.poll() is None, proc.stderr.read()
+        t1 = time.perf_counter()
+        proc.send_signal(signal.SIGINT)
+        err = proc.communicate(timeout=30)[1]
+        assert proc.returncode == 130 and "interrupted" in err, err
+        assert time.perf_counter() - t1 < 5.0 and not (tmp_path / "b").exists()
+    finally:
+        srv.shutdown()
+
+
+def _connected(port: int, pid: int) -> bool:
+    """Whether process `pid` holds a TCP connection to 127.0.0.1:`port` (/proc/net/tcp)."""
+    try:
+        inodes = {os.readlink(f"/proc/{pid}/fd/{fd}") for fd in os.listdir(f"/proc/{pid}/fd")}
+        rows = Path("/proc/net/tcp").read_text().splitlines()[1:]
+    except OSError:
+        return False
+    remote = f"0100007F:{port:04X}"
+    return any(r.split()[2] == remote and f"socket:[{r.split()[9]}]" in inodes for r in rows)
 
 
 # --------------------------------------------------------------------------- 10. properties
