@@ -251,14 +251,16 @@ def _numbers_from_one(obj, n: int, path: str = "") -> list[str]:
     return bad
 
 
+_THRUST = {"t_s": 1.0, "kind": "thrust_degradation", "helicopter": 1, "factor": 0.9}
+_LOSS = {"t_s": 3.0, "kind": "helicopter_loss", "helicopter": 4}
+
+
 @pytest.fixture(scope="module")
 def two_faults():
     """A thrust fault listed after the helicopter loss it precedes, on a short 6-helicopter
     transport, the loss 3 s before the end (its settled window cannot be measured)."""
-    thrust = {"t_s": 1.0, "kind": "thrust_degradation", "helicopter": 1, "factor": 0.9}
-    loss = {"t_s": 3.0, "kind": "helicopter_loss", "helicopter": 4}
     sc = load_scenario(
-        "fault_thrust_degradation_6heli", {"sim.duration_s": 6.0, "faults": [loss, thrust]}
+        "fault_thrust_degradation_6heli", {"sim.duration_s": 6.0, "faults": [_LOSS, _THRUST]}
     )  # listed out of time order
     assert [f.kind for f in sc.faults] == ["helicopter_loss", "thrust_degradation"]
     return sc, run_scenario(sc)
@@ -280,9 +282,16 @@ def test_each_fault_reports_its_own_window_and_settings(two_faults):
     pos_err = np.linalg.norm(res.timeseries["payload_pos_des"][w] - res.timeseries["payload_pos"][w], axis=1)
     assert first["peak_pos_err_m"] == pytest.approx(float(pos_err.max()), rel=1e-12)
     assert all(p is not None for p in first["peak_tension_N"])
-    # the angle and trim each detection set: the thrust fault keeps all six cables
-    assert first["cable_angle_deg_after"] is not None and second["cable_angle_deg_after"] is not None
-    assert len(first["attitude_trim_deg"]) == 3
+    # the angle and trim each detection set (the issue: the thrust fault reported the
+    # loss's 20° and trim): as in a run with the thrust fault alone
+    alone = load_scenario("fault_thrust_degradation_6heli", {"sim.duration_s": 6.0, "faults": [_THRUST]})
+    ref = run_scenario(alone).summary["faults"][0]
+    assert (first["cable_angle_deg_after"], first["attitude_trim_deg"]) == (
+        ref["cable_angle_deg_after"],
+        ref["attitude_trim_deg"],
+    )
+    assert second["cable_angle_deg_after"] < first["cable_angle_deg_after"]  # the five take a new angle
+    assert any(abs(x) > 1.0 for x in second["attitude_trim_deg"]) and not any(first["attitude_trim_deg"])
     assert second["peak_tension_N"][3] is None and second["capacity_N"][3] is None  # helicopter 4 left
     # seconds above capacity: per cable, never more than the window
     for f, span in ((first, 2.0), (second, 3.0)):
