@@ -618,6 +618,13 @@ def test_tables_md_prints_two_close_grid_values_as_two_columns():
     head = [ln for ln in text.splitlines() if ln.startswith("| ") and "stat" in ln][0]
     assert head.split(" | ")[2:] == ["1.0000001", "1.0000002 |"], head
     assert "| 0.250 | 0.750 |" in text  # each cell under its own value
+    grid = {"wind.speed_mps": [0.0], "cable.angle_deg": [37.0], "faults.1.t_s": [1.0000001, 1.0000002]}
+    text = build_tables([{**r, "cable.angle_deg": 37.0} for r in rows], grid)
+    head = [ln for ln in text.splitlines() if ln.startswith("| ") and "stat" in ln][0]
+    assert head.split(" | ")[2:] == [
+        "angle_deg=37°, faults.1.t_s=1.0000001",
+        "angle_deg=37°, faults.1.t_s=1.0000002 |",
+    ], head  # a fault's field is named in full (it read "1=…")
 
 
 def test_sweep_tables_tell_close_grid_values_apart():

@@ -191,7 +191,13 @@ def _col_label(col_keys: list[str], combo: tuple) -> str:
         return "all"
     if len(col_keys) == 1:
         return _value_label(col_keys[0], combo[0])
-    return ", ".join(f"{k.split('.')[1]}={_value_label(k, v)}" for k, v in zip(col_keys, combo))
+    return ", ".join(f"{_short_key(k)}={_value_label(k, v)}" for k, v in zip(col_keys, combo))
+
+
+def _short_key(key: str) -> str:
+    """A swept key in a column label: its field for SECTION.FIELD ("angle_deg"), the whole
+    key for a fault's field ("faults.1.t_s", not "1")."""
+    return key.split(".", 1)[1] if key.count(".") == 1 else key
 
 
 def _markdown_table(st: TableStats, fmt: str) -> str:
