@@ -380,7 +380,8 @@ def _check_numbers(sc: Scenario) -> None:
                 absent_ok = isinstance(f.default, float) and math.isnan(f.default)
                 _check(math.isfinite(v) or (absent_ok and math.isnan(v)), w, key, v, "must be finite" + (" (or absent)" if absent_ok else ""))
             elif isinstance(v, int):
-                _check(-_INT_MAX <= v <= _INT_MAX, w, key, v, "out of range (64-bit integer)")
+                why = SEED_RULE if key == "sim.seed" else "out of range (64-bit integer)"  # the one seed rule
+                _check(-_INT_MAX <= v <= _INT_MAX, w, key, v, why)
             elif isinstance(v, tuple):
                 _check(all(math.isfinite(x) for x in v), w, key, list(v), "must be finite numbers")
 

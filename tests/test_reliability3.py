@@ -403,8 +403,9 @@ def test_one_seed_rule_everywhere(capsys):
         with pytest.raises(SeedError, match=r"must be an integer in \[0, 2\*\*63\)"):
             check_seed(bad)
     _bad(*_cli(capsys, "run", SCENARIO, "--seed", str(2**63), *SHORT), "--seed", "2**63")
-    with pytest.raises(ConfigError, match="sim.seed"):
-        load_scenario(SCENARIO, {"sim.seed": -1})
+    for bad in (-1, 2**63, 2**64):  # one error, whichever check meets it first
+        with pytest.raises(ConfigError, match=rf"sim\.seed = {bad}: must be an integer in \[0, 2\*\*63\)"):
+            load_scenario(SCENARIO, {"sim.seed": bad})
     from multilift_mj.env import load
 
     with pytest.raises(SeedError):
