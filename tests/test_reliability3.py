@@ -110,6 +110,18 @@ def test_run_refuses_a_run_folder_that_holds_its_scenario(capsys, tmp_path):
     mine.write_text("[sim]\nduration_s = 0.1\n")
     _bad(*_cli(capsys, "run", mine, "--out", tmp_path, "--no-plots"), "--out")
     assert mine.read_text() == "[sim]\nduration_s = 0.1\n"
+    # a sweep folder whose runs/ (or results.csv, …) would land on the scenario or its aero table
+    (tmp_path / "sw" / "runs").mkdir(parents=True)
+    inside = tmp_path / "sw" / "runs" / "mine.toml"
+    inside.write_text("[sim]\nduration_s = 0.1\n")
+    table = tmp_path / "sw" / "results.csv"
+    shipped = sorted((Path(__file__).parents[1] / "multilift_mj" / "data" / "aero").glob("*.csv"))[0]
+    table.write_bytes(shipped.read_bytes())  # a valid aero table, named like a sweep's results
+    for scen, extra in ((inside, []), (SCENARIO, ["--set", f"aero.table={table}"])):
+        sweep = ["sweep", scen, "--grid", "wind.speed_mps=1", "--seeds", "1", "--out", tmp_path / "sw"]
+        _bad(*_cli(capsys, *sweep, *extra), "--out", "would write over")
+    assert inside.read_text() == "[sim]\nduration_s = 0.1\n" and table.read_bytes() == shipped.read_bytes()
+    assert sorted(p.name for p in (tmp_path / "sw").iterdir()) == ["results.csv", "runs"]  # no lock
 
 
 # --------------------------------------------------------------------------- 2. writability
