@@ -49,12 +49,19 @@ def cmd_view(a: argparse.Namespace) -> int:
     if replay and (a.set or a.seed is not None or a.out):
         raise ConfigError(f"{a.scenario}: a run folder is replayed as it was; --set, --seed and --out apply to a scenario flown live")
     sc = None if replay else _live_scenario(a.scenario, a.set)
-    if a.seed is not None and not 0 <= a.seed < 2**63:
-        raise ConfigError(f"--seed = {a.seed}: must be in [0, 2**63)")
+    from multilift_mj.seeds import check_optional_seed
+
+    check_optional_seed(a.seed, "--seed")
     if a.out:
         from multilift_mj import storage
+        from multilift_mj.outputs import refuse_inputs, scenario_inputs
 
         storage.check_run_dir(a.out)
+        refuse_inputs(a.out, scenario_inputs(a.scenario, sc), "--out", folder="replaced")
+    if replay:
+        from multilift_mj.run_folder import load_run_folder
+
+        load_run_folder(a.scenario, need=("qpos",))
     try:
         viewer.check_display()
         if replay:
@@ -77,11 +84,13 @@ def cmd_view(a: argparse.Namespace) -> int:
 
 def cmd_export(a: argparse.Namespace) -> int:
     from multilift_mj import results, storage
+    from multilift_mj.outputs import refuse_inputs, run_inputs
+    from multilift_mj.run_folder import load_run_folder
 
-    if not _is_run_dir(a.run_dir):
-        raise ConfigError(f"{a.run_dir}: not a run folder (no timeseries.npz; make one with `multilift run`)")
-    if a.output:
-        storage.check_output_file(a.output)
+    load_run_folder(a.run_dir)
+    output = a.output or str(Path(a.run_dir) / results.EXPORT_NAMES[a.format])
+    storage.check_output_file(output)
+    refuse_inputs(output, run_inputs(a.run_dir))
     try:
         out = results.export_run(a.run_dir, a.format, a.output)
     except results.ResultsError as e:
