@@ -15,9 +15,11 @@ import sys
 from pathlib import Path
 from typing import Any, Sequence
 
-from multilift_mj import __version__
+from multilift_mj import __version__, outputs
 from multilift_mj.config import ConfigError, load_scenario, parse_override
 from multilift_mj.data import SCENARIO_PATH_ENV
+from multilift_mj.run_folder import RunFolderError
+from multilift_mj.seeds import SeedError, check_optional_seed, check_seed
 
 #: Default output root: renders/ under the current directory (never the installation).
 RENDERS = Path("renders")
@@ -182,12 +184,12 @@ def _fmt(v: Any, spec: str) -> str:
 
 def cmd_run(a: argparse.Namespace) -> int:
     sc = _scenario(a.scenario, a.set)
-    if a.seed is not None and not 0 <= a.seed < 2**63:
-        raise UsageError(f"--seed = {a.seed}: must be in [0, 2**63)")
+    check_optional_seed(a.seed, "--seed")
     from multilift_mj import storage as io
 
     out = Path(a.out) if a.out else RENDERS / sc.scenario.name
     io.check_run_dir(out)  # before the simulation, not after it
+    outputs.refuse_inputs(out, outputs.scenario_inputs(a.scenario, sc), "--out", folder="replaced")
     from multilift_mj.run import run_scenario
 
     with _StopSignals():
@@ -223,6 +225,7 @@ def cmd_run(a: argparse.Namespace) -> int:
 def cmd_model(a: argparse.Namespace) -> int:
     sc = _scenario(a.scenario, a.set)
     _out_file(a.output)
+    outputs.refuse_inputs(a.output, outputs.scenario_inputs(a.scenario, sc))
     from multilift_mj.model import model_xml
     from multilift_mj.run import Simulation
 
@@ -244,23 +247,20 @@ def cmd_scenarios(a: argparse.Namespace) -> int:
 
 
 
-def _run_dir(path: str) -> Path:
-    p = Path(path)
-    if not (p / "timeseries.npz").is_file():
-        raise UsageError(f"{p}: not a run folder (no timeseries.npz; make one with `multilift run`)")
-    from multilift_mj import storage
+def _run_dir(path: str, *need: str) -> Path:
+    """A run folder, checked as a whole (`run_folder.load_run_folder`; `need`: arrays it also uses)."""
+    from multilift_mj.run_folder import load_run_folder
 
-    try:
-        storage.load_timeseries(p)
-    except Exception as e:  # a damaged file is bad input: name it
-        raise UsageError(f"{p / 'timeseries.npz'}: unreadable ({type(e).__name__}: {' '.join(str(e).split())[:120]})") from None
-    return p
+    load_run_folder(path, need=need)
+    return Path(path)
 
 
 def cmd_plot(a: argparse.Namespace) -> int:
     from multilift_mj.plots import plot_run
 
-    paths = plot_run(_run_dir(a.run_dir))
+    run_dir = _run_dir(a.run_dir)
+    _out_dir(run_dir / "plots", "plots folder")
+    paths = plot_run(run_dir)
     print(f"wrote {len(paths)} plots to {Path(a.run_dir) / 'plots'}")
     return 0
 
@@ -271,7 +271,8 @@ def render_video(run_dir: Path, output=None, camera=None, fps: int = 30, size: s
     _number("fps", fps, 0, 1000, lo_open=True)
     if speed is not None:
         _number("speed", speed, 0, 1e6, lo_open=True)
-    _out_file(output)
+    _out_file(output or str(Path(run_dir) / "video.mp4"))
+    outputs.refuse_inputs(output, outputs.run_inputs(run_dir))
     if output == "-":
         raise UsageError("-o -: a video cannot go to standard output; give a file")
     try:
@@ -286,7 +287,7 @@ def render_video(run_dir: Path, output=None, camera=None, fps: int = 30, size: s
 
 
 def cmd_render(a: argparse.Namespace) -> int:
-    run_dir = _run_dir(a.run_dir)
+    run_dir = _run_dir(a.run_dir, "qpos")
     with _StopSignals():  # Ctrl-C: exit 130, the partial video is removed (storage.atomic_path)
         out = render_video(run_dir, a.output, a.camera, a.fps, a.size, a.speed)
     print(f"wrote {out}")
@@ -302,8 +303,7 @@ def cmd_wind(a: argparse.Namespace) -> int:
     _number("altitude", a.altitude, 0.0, 1e5)
     if a.duration / a.dt > 1e7:
         raise UsageError(f"--duration = {a.duration} with --dt = {a.dt}: {a.duration / a.dt:.3g} samples, at most 1e7")
-    if not 0 <= a.seed < 2**63:
-        raise UsageError(f"--seed = {a.seed}: must be in [0, 2**63)")
+    check_seed(a.seed, "--seed")
     out = _out_dir(Path(a.out) if a.out else RENDERS / "wind")
     path = wind_command(a.W20, a.altitude, a.airspeed, a.duration, a.dt, a.seed, out)
     print(f"wrote {path} and {path.parent / 'wind_psd.png'}")
@@ -381,6 +381,10 @@ def cmd_study(a: argparse.Namespace) -> int:
             raise UsageError(f"--grid {text!r}: expected EXPERIMENT:KEY=V1,V2,…")
         key, values = parse_grid_arg(rest)
         grids.setdefault(exp, {})[key] = values
+    if a.sensitivity:  # studies/li2014_sensitivity.py; --grid replaces its cells
+        from multilift_mj.studies.li2014_sensitivity import run_from_cli
+
+        return run_from_cli(a.out, a.seeds, a.workers, a.scheduler, _overrides(a.set), grids)
     res = li2014.run_study(
         Path(a.out) if a.out else None,
         designs=designs,
@@ -543,6 +547,8 @@ def _register_study(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--no-plots", action="store_true", help="skip the plots of the single runs")
     p.add_argument("--out", help="study folder; run again with the same options to resume (default ./renders/studies/li2014/)")
     p.add_argument("--grid", action="append", help=argparse.SUPPRESS)  # EXPERIMENT:KEY=V1,V2: a reduced study (tests)
+    p.add_argument("--sensitivity", action="store_true", help="instead: the li2014 design over the readings the source leaves open, on a "
+                   "subset of cells, into OUT/sensitivity/ (docs/li2014-study.md; default --seeds 2)")  # fmt: skip
     p.set_defaults(func=cmd_study)
 
 
@@ -601,7 +607,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         _use_scenario_dirs(a)
         _check_gl(a)
         return int(a.func(a) or 0)
-    except (ConfigError, UsageError, OutputError) as e:
+    except (ConfigError, UsageError, OutputError, RunFolderError, SeedError) as e:
         print(f"multilift: error: {e}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

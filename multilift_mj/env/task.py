@@ -43,6 +43,7 @@ from multilift_mj.run import ExitStatus, Observation, Simulation
 from multilift_mj.run.handoff import SteppedLoop
 from multilift_mj.run.recorder import Recorder
 from multilift_mj.run.step import allocation_frame, pack_commands, replace_wrench
+from multilift_mj.seeds import check_seed
 
 
 @dataclass(frozen=True)
@@ -495,9 +496,7 @@ def load(
         sc = scenario.replace(**dict(overrides)) if overrides else scenario
     else:
         sc = load_scenario(scenario, dict(overrides) if overrides else None)
-    seed = sc.sim.seed if seed is None else int(seed)
-    if seed < 0:
-        raise ValueError(f"seed = {seed}: must be >= 0")
+    seed = sc.sim.seed if seed is None else check_seed(seed)  # the one seed rule (SeedError, a ValueError)
     sim = Simulation(sc, seed)
     physics = MultiliftPhysics(wrapper.MjData(sim.data))
     task = MultiliftTask(sc, layer, seed, reward or RewardConfig(), sim)
