@@ -452,9 +452,17 @@ def loop_parts(sim: "Simulation", rec: "Recorder") -> LoopParts:
     alloc_idx = np.arange(sim.n, dtype=np.int64) if alloc_idx is None else alloc_idx
     return LoopParts(mj, step, sim.hook.kernel_state(d), sim.wind.kernel_state(), int(sim.trajectory.kind), sim.trajectory.params,
                      sim.payload_ctrl.kernel_state(), (not sim.li2014) and np.array_equal(soft.cable_angle_rad, np.asarray(sim.alpha)[alloc_idx]), soft.kernel_state(),
-                     rcg, sim.inversion.kernel_state(with_lead=not sim.li2014), sim.cmd_noise.kernel_state(), rec.kernel_state(),
+                     rcg, sim.inversion.kernel_state(with_lead=_lead_runs(sim)), sim.cmd_noise.kernel_state(), rec.kernel_state(),
                      sim.li2014, cone, np.array(sim.alpha, dtype=float)[alloc_idx], sim.li_formation.kernel_state(),
                      sim.incremental.kernel_state(), alloc_idx, sim.escape, sim.attitude_trim, sim.line_support, sim.time_warp)  # fmt: skip
+
+
+def _lead_runs(sim: "Simulation") -> bool:
+    """Whether the compiled bottom layer applies the command-filter lead: the anchored
+    design's, once step 0 started it (always in `multilift run`; an environment whose agent
+    stands in for the bottom layer from step 0 never calls it, and never runs that layer)."""
+    lead = sim.inversion.lead
+    return not sim.li2014 and lead is not None and lead.diff.prev is not None
 
 
 _PLACEHOLDER_CONES: dict = {}
