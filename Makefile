@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 export MUJOCO_GL ?= egl
 
-.PHONY: demo test install install-dev bench models wheel-check clean
+.PHONY: demo test test-all test-slow docs compile install install-dev install-docs bench models wheel-check clean
 
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
@@ -16,12 +16,38 @@ install: $(BIN)/python
 install-dev: $(BIN)/python
 	$(BIN)/pip install -q -e ".[dev]"
 
-# Main job: the four-helicopter transport end to end, with plots and a video.
+install-docs: $(BIN)/python
+	$(BIN)/pip install -q -e ".[docs,dev]"
+
+# numba compiles the run loop once per installation and source version (1-3 min on
+# 2 cores); said on stderr with its measured time, then loaded from the disk cache.
+compile: install
+	$(BIN)/multilift compile
+
+# Main job: the four-helicopter transport end to end, with plots and a video
+# (renders/transport_4heli/; a second demo writes renders/transport_4heli-2/).
 demo: install
+	$(BIN)/multilift compile
 	$(BIN)/multilift run transport_4heli --video
 
+# The default suite (long cases marked `slow` are deselected): <= 5 min on 2 cores.
 test: install-dev
+	$(BIN)/multilift compile
 	$(BIN)/python -m pytest -q
+
+# Only the long cases (full transport flights, whole studies); CI runs them after `make test`.
+test-slow: install-dev
+	$(BIN)/multilift compile
+	$(BIN)/python -m pytest -q -m slow
+
+# Everything: the default suite and the long cases.
+test-all: install-dev
+	$(BIN)/multilift compile
+	$(BIN)/python -m pytest -q -m "slow or not slow"
+
+# The documentation site into site/ (strict: a broken link or reference fails).
+docs: install-docs
+	$(BIN)/python -m mkdocs build --strict
 
 bench: install
 	$(BIN)/multilift bench
@@ -36,4 +62,4 @@ wheel-check:
 	bash .ci/wheel_check.sh
 
 clean:
-	rm -rf renders .pytest_cache
+	rm -rf renders site .pytest_cache

@@ -1,6 +1,7 @@
 """Train a residual on the top layer with PPO (Stable-Baselines3) in a step gust, and plot
-the learning curve. Needs the ``rl`` extra (``pip install "multilift_mj[rl]"``: gymnasium,
-stable-baselines3, which pulls PyTorch); not part of the test suite or CI.
+the learning curve. Needs the ``train`` extra (``pip install '.[train]'`` from a checkout: the ``rl`` extra plus
+stable-baselines3, which pulls PyTorch; install the CPU build of torch first, see
+docs/rl.md); not part of the test suite or CI.
 
 Task: ``multilift/StepGust4-v0`` at the ``wrench`` layer (4 helicopters, 6500 kg; the 10 m/s
 gust from the north moved to t = 0.5 s; 4 s episodes, 200 control steps), the same as

@@ -180,13 +180,31 @@ def _fmt(v: Any, spec: str) -> str:
     return format(v, spec) if isinstance(v, (int, float)) else "n/a"
 
 
+def fmt_factor(v: Any) -> str:
+    """A realtime factor: whole numbers from 10 up, 2 significant digits below (0.054 → "0.054")."""
+    if not isinstance(v, (int, float)):
+        return "n/a"
+    return f"{v:.0f}" if v >= 10 else f"{v:.2g}"
+
+
+def run_folder(out: str | None, scenario: str, overwrite: bool) -> Path:
+    """The run's folder: --out, else ./renders/<the scenario file's stem>/ (a copy saved
+    as mine.toml writes renders/mine/, whatever its scenario.name); a folder holding an
+    earlier run gives way to NAME-2, NAME-3, … unless --overwrite (`outdirs`)."""
+    from multilift_mj import outdirs
+    from multilift_mj.config import resolve_path
+
+    path = Path(out) if out else RENDERS / resolve_path(scenario).stem
+    return outdirs.choose(path, outdirs.holds_run, overwrite, "run")
+
+
 def cmd_run(a: argparse.Namespace) -> int:
     sc = _scenario(a.scenario, a.set)
     if a.seed is not None and not 0 <= a.seed < 2**63:
         raise UsageError(f"--seed = {a.seed}: must be in [0, 2**63)")
     from multilift_mj import storage as io
 
-    out = Path(a.out) if a.out else RENDERS / sc.scenario.name
+    out = run_folder(a.out, a.scenario, a.overwrite)
     io.check_run_dir(out)  # before the simulation, not after it
     from multilift_mj.run import run_scenario
 
@@ -205,7 +223,7 @@ def cmd_run(a: argparse.Namespace) -> int:
             f"tension {_fmt(s['min_tension_N'], '.0f')}..{_fmt(s['max_tension_N'], '.0f')} N, min separation {_fmt(s['min_separation_m'], '.1f')} m"
             f"{' (closer than control.min_separation_m)' if s.get('separation_violated') else ''}, "
             f"{'above load capacity on cables ' + str(s['capacity_exceeded_cables']) + ', ' if s.get('capacity_exceeded') else ''}"
-            f"{_fmt(s['realtime_factor'], '.0f')}x real time"
+            f"{fmt_factor(s['realtime_factor'])}x real time"
         )
         if not a.no_plots:
             from multilift_mj.plots import plot_run
@@ -217,6 +235,19 @@ def cmd_run(a: argparse.Namespace) -> int:
     if result.summary.get("interrupted"):
         print("multilift: interrupted: the run so far was written", file=sys.stderr)
         return 130
+    return 0
+
+
+def cmd_compile(a: argparse.Namespace) -> int:  # noqa: ARG001
+    from multilift_mj.run.warmup import warm_up
+
+    w = warm_up()
+    if not w.numba:
+        print("multilift: numba is off (MULTILIFT_NO_NUMBA) or unavailable: runs use the Python loop, nothing to compile")
+    elif w.compiled:
+        print(f"compiled the run loop in {w.seconds:.1f} s; cached in {w.cache_dir}")
+    else:
+        print(f"the run loop is compiled already (loaded from {w.cache_dir} in {w.seconds:.1f} s)")
     return 0
 
 
@@ -265,13 +296,16 @@ def cmd_plot(a: argparse.Namespace) -> int:
     return 0
 
 
-def render_video(run_dir: Path, output=None, camera=None, fps: int = 30, size: str = "1280x720", speed=None) -> Path:
-    from multilift_mj import render
+def render_video(run_dir: Path, output=None, camera=None, fps: int = 30, size: str = "1280x720", speed=None, overwrite: bool = False) -> Path:
+    from multilift_mj import outdirs, render
+
+    if output != "-":  # an earlier video stays: video-2.mp4, … unless --overwrite
+        output = outdirs.choose(Path(output) if output else run_dir / "video.mp4", Path.exists, overwrite, "video")
 
     _number("fps", fps, 0, 1000, lo_open=True)
     if speed is not None:
         _number("speed", speed, 0, 1e6, lo_open=True)
-    _out_file(output)
+    _out_file(output and str(output))
     if output == "-":
         raise UsageError("-o -: a video cannot go to standard output; give a file")
     try:
@@ -288,7 +322,7 @@ def render_video(run_dir: Path, output=None, camera=None, fps: int = 30, size: s
 def cmd_render(a: argparse.Namespace) -> int:
     run_dir = _run_dir(a.run_dir)
     with _StopSignals():  # Ctrl-C: exit 130, the partial video is removed (storage.atomic_path)
-        out = render_video(run_dir, a.output, a.camera, a.fps, a.size, a.speed)
+        out = render_video(run_dir, a.output, a.camera, a.fps, a.size, a.speed, a.overwrite)
     print(f"wrote {out}")
     return 0
 
@@ -328,9 +362,39 @@ def cmd_analyze(a: argparse.Namespace) -> int:
 
         _scenario(a.scenario, None)  # bad name or file: one line, exit 2
         res = moment_response_study(out, a.scenario)
-    print(json.dumps(res, indent=2, default=str)[:4000])
-    print(f"wrote {out}")
+    path = out / ANALYZE_JSON[a.study]
+    if a.study == "moment-response":  # the others write theirs
+        from multilift_mj.storage import write_text
+
+        write_text(path, json.dumps(res, indent=2, default=str) + "\n")
+    print("\n".join(short_summary(res)))
+    print(f"wrote {out} (everything: {path})")
     return 0
+
+
+#: The JSON file each `multilift analyze` study leaves in its folder.
+ANALYZE_JSON = {"geometry": "geometry_summary.json", "controllability": "controllability_summary.json",
+                "li2014-rule": "li2014_rule.json", "moment-response": "moment_response.json"}
+
+
+def short_summary(res: Any, prefix: str = "", depth: int = 0, limit: int = 12) -> list[str]:
+    """A study's result in a few lines: its scalars (to 4 significant digits) by dotted
+    name, two levels deep; lists are counted, not printed (they are in the JSON file)."""
+    lines: list[str] = []
+    items = res.items() if isinstance(res, dict) else []
+    for k, v in items:
+        name = f"{prefix}{k}"
+        if isinstance(v, bool) or v is None or isinstance(v, str):
+            lines.append(f"  {name}: {v}")
+        elif isinstance(v, (int, float)):
+            lines.append(f"  {name}: {v:.4g}")
+        elif isinstance(v, dict) and depth < 1:
+            lines.extend(short_summary(v, f"{name}.", depth + 1, limit))
+        elif isinstance(v, (list, tuple, dict)):
+            lines.append(f"  {name}: {len(v)} entries")
+    if depth == 0 and len(lines) > limit:
+        lines = [*lines[:limit], f"  … {len(lines) - limit} more"]
+    return lines
 
 
 def cmd_validate(a: argparse.Namespace) -> int:
@@ -340,6 +404,20 @@ def cmd_validate(a: argparse.Namespace) -> int:
     run_validation(out, quick=a.quick)
     print(f"wrote {out / 'report.json'}")
     return 0
+
+
+def sweep_folder(a: argparse.Namespace) -> Path:
+    """--out as given (an earlier sweep there is refused unless --resume or --overwrite);
+    else ./renders/sweeps/<the scenario file's stem>/, where an earlier sweep gives way to
+    NAME-2, … (`outdirs`) unless --resume or --overwrite name it."""
+    if a.out:
+        return Path(a.out)
+    from multilift_mj import outdirs
+    from multilift_mj.config import resolve_path
+    from multilift_mj.sweep.execute import DEFAULT_SWEEP_ROOT
+
+    default = DEFAULT_SWEEP_ROOT / resolve_path(a.scenario).stem
+    return default if a.resume or a.overwrite else outdirs.choose(default, outdirs.holds_sweep, False, "sweep")
 
 
 def cmd_sweep(a: argparse.Namespace) -> int:
@@ -359,7 +437,7 @@ def cmd_sweep(a: argparse.Namespace) -> int:
         scheduler=a.scheduler,
         resume=a.resume,
         overwrite=a.overwrite,
-        out_dir=Path(a.out) if a.out else None,
+        out_dir=sweep_folder(a),
     )
     print(f"{res.n_ok} ok, {res.n_failed} failed, {res.n_skipped} skipped in {res.wall_s:.0f} s; wrote {res.out_dir}")
     return 1 if res.n_failed else 0  # everything is written; scripts can still notice failures
@@ -418,6 +496,7 @@ RUN_DIR_HELP = "a run folder written by `multilift run`"
 EXAMPLES = {
     "run": "multilift run hover_mc_cable_angle --set sim.duration_s=5 --no-plots",
     "model": "multilift model transport_4heli -o transport_4heli.xml",
+    "compile": "multilift compile",
     "scenarios": "multilift scenarios show transport_4heli > my_transport.toml",
     "show": "multilift scenarios show hover_mc_cable_angle --set cable.angle_deg=35",
     "plot": "multilift plot renders/hover_mc_cable_angle",
@@ -484,6 +563,7 @@ def _register_tools(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--fps", type=int, default=30, help="video frames per second")
     p.add_argument("--size", default="1280x720", help="WxH, even numbers")
     p.add_argument("--speed", type=float, help="playback speed-up (default: ~60 s of video)")
+    p.add_argument("--overwrite", action="store_true", help="replace an earlier video (default: write video-2.mp4, …)")
     p.set_defaults(func=cmd_render)
 
     p = sub.add_parser("wind", help="generate a Dryden turbulence realisation and its PSD check")
@@ -562,12 +642,16 @@ def build_parser() -> argparse.ArgumentParser:
 
     r = sub.add_parser("run", help="run a scenario headless and write its run folder")
     r.add_argument("scenario", help=SCENARIO_HELP)
-    r.add_argument("--out", help="run folder (default ./renders/<scenario>/)")
+    r.add_argument("--out", help="run folder (default ./renders/<scenario file name>/; NAME-2, … if it holds a run)")
     r.add_argument("--seed", type=int, help="override sim.seed")
     r.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario key (repeatable)")
     r.add_argument("--no-plots", action="store_true", help="skip the plots")
     r.add_argument("--video", action="store_true", help="render video.mp4 after the run")
+    r.add_argument("--overwrite", action="store_true", help="replace an earlier run in the folder (default: write NAME-2, NAME-3, …)")
     r.set_defaults(func=cmd_run)
+
+    c = sub.add_parser("compile", help="compile the run loop with numba now (once per installation; later runs load it)")
+    c.set_defaults(func=cmd_compile)
 
     m = sub.add_parser("model", help="write the scenario's MJCF")
     m.add_argument("scenario", help=SCENARIO_HELP)

@@ -9,7 +9,7 @@ DataFrame, and the exports of `multilift export` (netCDF, CSV, Parquet).
 `load_run`: every array of timeseries.npz, unchanged (same values, same dtype), with
 named dimensions: ``time`` (the coordinate is the npz's ``t``, s), ``helicopter`` and
 ``cable`` (1…N; cable i hangs from helicopter i), ``axis`` (N, E, D: the NED inertial
-frame), ``angle`` (φ, θ, ψ: 3-2-1 Euler angles), ``body_axis`` (F, R, D: the payload's
+frame), ``angle`` (phi, theta, psi: 3-2-1 Euler angles), ``body_axis`` (F, R, D: the payload's
 FRD body frame), ``wrench`` (Fx, Fy, Fz, Mx, My, Mz) and ``qpos_index`` (into MuJoCo's generalised
 positions, its z-up world: x North, y West, z Up). Each variable's attrs give
 ``units``, ``frame`` and ``long_name``. The dataset's attrs hold summary.json
@@ -45,14 +45,14 @@ if TYPE_CHECKING:
 #: Labels of the named dimensions (helicopter, cable and qpos are numbered instead).
 DIM_LABELS = {
     "axis": ("N", "E", "D"),
-    "angle": ("φ", "θ", "ψ"),
+    "angle": ("phi", "theta", "psi"),  # ASCII: column names a user types (roll, pitch, yaw)
     "body_axis": ("F", "R", "D"),
     "wrench": ("Fx", "Fy", "Fz", "Mx", "My", "Mz"),
 }
 DIM_ATTRS = {
     "time": {"units": "s", "long_name": "simulated time"},
     "axis": {"long_name": "NED inertial axes (North, East, Down)"},
-    "angle": {"long_name": "3-2-1 Euler angles (roll φ, pitch θ, yaw ψ), NED to the FRD body frame"},
+    "angle": {"long_name": "3-2-1 Euler angles (roll phi, pitch theta, yaw psi), NED to the FRD body frame"},
     "body_axis": {"long_name": "payload FRD body axes (Forward, Right, Down)"},
     "wrench": {"long_name": "force (Fx, Fy, Fz) and moment (Mx, My, Mz) components"},
     "helicopter": {"long_name": "helicopter number (1..N)"},
@@ -177,7 +177,7 @@ def _labels(ds: "xr.Dataset", dim: str) -> list[str]:
 
 def run_table(ds: "xr.Dataset") -> "pd.DataFrame":
     """A `load_run` dataset as one wide table: a row per sample, ``time`` then one column
-    per component, named ``<variable>_<label>…`` (``heli_pos_2_D``, ``payload_euler_ψ``).
+    per component, named ``<variable>_<label>…`` (``heli_pos_2_D``, ``payload_euler_psi``).
     Variables not along time are left out. Column attrs (``df.attrs["units"]``) hold units."""
     import itertools
 

@@ -301,7 +301,7 @@ def test_run_folder_with_foreign_files_is_refused(tmp_path):
 def test_cli_rerun_with_no_plots_drops_the_old_plots(capsys, tmp_path):
     out = tmp_path / "run"
     _old_run(out)
-    rc, err, _ = _cli(capsys, "run", SCENARIO, "--out", out, *SHORT)
+    rc, err, _ = _cli(capsys, "run", SCENARIO, "--out", out, "--overwrite", *SHORT)  # without it: out-2 (test_first_hour)
     assert rc == 0, err
     assert sorted(p.name for p in out.iterdir()) == ["model.xml", "summary.json", "timeseries.npz"]
     assert storage.load_summary(out)["scenario"] == SCENARIO

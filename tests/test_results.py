@@ -72,7 +72,7 @@ def test_load_run_matches_the_npz_with_named_dims_and_units(run_dir):
             assert var.dims == ("time", *VARIABLES[name][0]), name
     n = npz["heli_pos"].shape[1]
     assert ds.sizes["helicopter"] == ds.sizes["cable"] == n == ds.attrs["n_helicopters"]
-    assert list(ds.axis.values) == ["N", "E", "D"] and list(ds.angle.values) == ["φ", "θ", "ψ"]
+    assert list(ds.axis.values) == ["N", "E", "D"] and list(ds.angle.values) == ["phi", "theta", "psi"]
     assert list(ds.body_axis.values) == ["F", "R", "D"] and list(ds.helicopter.values) == list(range(1, n + 1))
     assert ds.payload_pos.attrs["units"] == "m" and ds.payload_pos.attrs["frame"] == "NED"
     assert ds.payload_euler.attrs["units"] == "rad" and ds.tension.attrs["units"] == "N"
@@ -110,7 +110,7 @@ def test_export_csv_and_parquet_are_one_wide_table(run_dir, tmp_path):
     table = run_table(ds)
     n = ds.sizes["helicopter"]
     assert table.shape[0] == ds.sizes["time"] and table.columns[0] == "time"
-    assert {"payload_pos_N", "payload_euler_ψ", f"heli_pos_{n}_D", "cable_force_cmd_1_F", "wrench_cmd_Mz", "qpos_0", "alloc_feasible"} <= set(table.columns)
+    assert {"payload_pos_N", "payload_euler_psi", f"heli_pos_{n}_D", "cable_force_cmd_1_F", "wrench_cmd_Mz", "qpos_0", "alloc_feasible"} <= set(table.columns)
     assert np.array_equal(table[f"heli_pos_{n}_D"], ds.heli_pos.values[:, n - 1, 2])
     assert main(["export", str(run_dir), "--format", "csv"]) == 0  # default: RUN_DIR/timeseries.csv
     back = pd.read_csv(run_dir / "timeseries.csv")

@@ -24,7 +24,7 @@ with warnings.catch_warnings():
     from dm_control.rl import control
 
 from multilift_mj import frames
-from multilift_mj.config import Scenario, load_scenario
+from multilift_mj.config import Scenario, apply_overrides, load_scenario
 from multilift_mj.control.allocation import CableForceAllocator
 from multilift_mj.control.helicopter import HelicopterController
 from multilift_mj.control.payload import PayloadController
@@ -373,19 +373,20 @@ def load(
     overrides: Mapping[str, Any] | None = None,
     seed: int | None = None,
     reward: RewardConfig | None = None,
+    where: str = "overrides",
 ) -> control.Environment:
     """A dm_env environment of `scenario` (name, path or Scenario) with `layer` as the action.
 
-    overrides: dotted scenario keys, as ``--set`` ({"sim.duration_s": 2.0}); seed: of the
-    first episode (default sim.seed; episode k uses seed + k). Raises ConfigError for a
-    bad scenario or override, ValueError for an unknown layer or a negative seed.
+    overrides: dotted scenario keys ({"sim.duration_s": 2.0}); seed: of the first episode
+    (default sim.seed; episode k uses seed + k); where: how a bad override is named in the
+    error (the argument it came from). Raises ConfigError for a bad scenario or override,
+    ValueError for an unknown layer or a negative seed.
     """
     if layer not in LAYERS:
         raise ValueError(f"layer = {layer!r}: must be one of {', '.join(LAYERS)}")
-    if isinstance(scenario, Scenario):
-        sc = scenario.replace(**dict(overrides)) if overrides else scenario
-    else:
-        sc = load_scenario(scenario, dict(overrides) if overrides else None)
+    sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+    if overrides:
+        sc = apply_overrides(sc, dict(overrides), where=where)
     if sc.control.design != "anchored":
         raise ValueError(f"control.design = {sc.control.design!r}: the RL environment flies the 'anchored' design only (so far)")
     seed = sc.sim.seed if seed is None else int(seed)

@@ -39,7 +39,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from multilift_mj.config import Scenario
+from multilift_mj.config import ConfigError, Scenario
 from multilift_mj.constants import GRAVITY, HELI_MASS_KG
 from multilift_mj.env import CABLE_FORCES, LAYERS, WRENCH, RewardConfig, load, project_policy
 from multilift_mj.env.layers import COMMAND_TILT_CAP_DEG, COMMAND_TILT_FACTOR
@@ -53,13 +53,35 @@ ANGULAR_ACC_UNIT = 1.0
 SEED_DRAW_MAX = 2**31 - 1
 
 
-def scenario_overrides(overrides: Mapping[str, Any] | None, extra: Mapping[str, Any]) -> dict[str, Any]:
+class KeywordOverrides(dict):
+    """Dotted scenario overrides that remember how each was spelled by the caller
+    (``spelling``: dotted key → ``sim__duration_s``), so an error names the keyword."""
+
+    spelling: dict[str, str]
+
+
+def scenario_overrides(overrides: Mapping[str, Any] | None, extra: Mapping[str, Any]) -> KeywordOverrides:
     """`overrides` plus keyword overrides; ``sim__duration_s`` spells ``sim.duration_s``
     (keyword arguments cannot hold a dot; ``**{"sim.duration_s": 2.0}`` works too)."""
-    out = dict(overrides or {})
+    out = KeywordOverrides(overrides or {})
+    out.spelling = {}
     for key, value in extra.items():
         out[key.replace("__", ".")] = value
+        out.spelling[key.replace("__", ".")] = key
     return out
+
+
+def load_with_keywords(scenario: str | Path | Scenario, layer: str, overrides: Mapping[str, Any] | None, **kw: Any):
+    """`env.load`, a bad override named as the caller wrote it: ``(keyword sim__duration_s=-2)``
+    for a keyword argument, ``(overrides sim.duration_s=-2)`` for the ``overrides`` mapping."""
+    spelling = getattr(overrides, "spelling", {})
+    try:
+        return load(scenario, layer, overrides, where="keyword" if spelling else "overrides", **kw)
+    except ConfigError as e:
+        text = str(e)
+        for dotted, spelled in spelling.items():
+            text = text.replace(f" {dotted}=", f" {spelled}=").replace(f", {dotted}=", f", {spelled}=")
+        raise ConfigError(text) from None
 
 
 def check_scale(residual_scale: float) -> float:
@@ -147,7 +169,7 @@ class ResidualStepper:
         f = check_scale(residual_scale)
         #: Steps after which an episode truncates (None: the scenario's duration only).
         self.max_steps: int | None = None
-        self.env = load(scenario, layer, overrides, seed=seed, reward=reward)
+        self.env = load_with_keywords(scenario, layer, overrides, seed=seed, reward=reward)
         self.task = self.env.task
         self.scenario: Scenario = self.task.scenario
         self.layer = layer

@@ -32,6 +32,7 @@ allocates MuJoCo memory or changes the model.
 from __future__ import annotations
 
 import sys
+import time
 from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
@@ -307,15 +308,39 @@ def _run_steps(p, scr, istate):  # pragma: no cover - compiled
         istate[I_STEP] = step + 1
 
 
-def _compile_expected() -> bool:
+def compile_expected() -> bool:
     """Whether the next call of `_run_steps` compiles it (not loaded in this process,
     no valid on-disk cache). Uses numba's cache index; False when that is unknown."""
-    if _run_steps.signatures:
-        return False
+    if not hasattr(_run_steps, "signatures") or _run_steps.signatures:
+        return False  # plain Python (MULTILIFT_NO_NUMBA, no numba), or loaded already
     try:
         return not _run_steps._cache._cache_file._load_index()
     except Exception:  # pragma: no cover - numba internals moved
         return False
+
+
+_compile_expected = compile_expected  # the earlier name
+
+
+def announce_compile() -> None:
+    """Say on stderr, terminal or not, that the one-time compile starts (it is 1-3 min
+    of CPU on a 2-core machine, measured: README, "Performance")."""
+    print("multilift: compiling the run loop with numba (once per installation and source version; "
+          "1-3 min; `multilift compile` does it ahead)", file=sys.stderr, flush=True)
+
+
+def announce_compiled(seconds: float) -> None:
+    from multilift_mj.jit import CACHE_DIR
+
+    print(f"multilift: compiled the run loop in {seconds:.1f} s (cached in {CACHE_DIR}; later runs load it)",
+          file=sys.stderr, flush=True)
+
+
+def load_kernel(args: tuple) -> None:
+    """Compile `_run_steps` for these arguments' types, or load it from the disk cache,
+    before the run loop starts (so its time can be kept out of the run's clock)."""
+    if hasattr(_run_steps, "compile"):
+        _run_steps.compile(tuple(_run_steps.typeof_pyval(a) for a in args))
 
 
 def loop_parts(sim: "Simulation", rec: "Recorder") -> LoopParts:
@@ -394,8 +419,15 @@ class CompiledLoop:
 
     def run(self, progress) -> st.ExitStatus:
         sim, rec = self.sim, self.rec
-        if sys.stderr.isatty() and _compile_expected():
-            print("multilift: compiling the run loop with numba (once per installation, ~15 s)", file=sys.stderr, flush=True)
+        t0 = time.perf_counter()
+        load_kernel((self.parts, self.scr, self.istate))
+        # The compile (or the cache load) is not simulation: kept out of realtime_factor.
+        # A cold start counts from the start of the run (step 0 compiled its kernels too).
+        cold_since = getattr(sim, "compile_since", None)
+        since = cold_since if cold_since is not None else t0
+        sim.compile_s = time.perf_counter() - since
+        if cold_since is not None:
+            announce_compiled(sim.compile_s)
         step = 1
         while True:
             code = self._kernel(step)

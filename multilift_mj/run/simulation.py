@@ -53,7 +53,7 @@ from multilift_mj.model import ModelIndex, build_spec, model_key, set_initial_st
 from multilift_mj.physics.hooks import ForceHook
 from multilift_mj.run import step as st
 from multilift_mj.run.assembly import allocator_settings, command_noise_std, equilibrium, make_aero, make_wind
-from multilift_mj.run.compiled import CompiledLoop, compiled_loop_supported
+from multilift_mj.run.compiled import CompiledLoop, announce_compile, compile_expected, compiled_loop_supported
 from multilift_mj.run.faults import FaultRunner
 from multilift_mj.run.recorder import Recorder, RunResult
 from multilift_mj.run.step import ExitStatus, NormalBlocks, Observation
@@ -336,7 +336,13 @@ class Simulation:
         `run.compiled.CHUNK_STEPS` steps (5 s simulated) in the compiled loop."""
         n_steps = int(round(self.sc.sim.duration_s / self.dt_c))
         rec = Recorder(self, n_steps)
+        #: Seconds of this run spent compiling or loading the compiled loop (not in realtime_factor).
+        self.compile_s = 0.0
+        cold = n_steps > 1 and self.uses_compiled_loop() and compile_expected()
+        if cold:
+            announce_compile()
         wall0 = time.perf_counter()
+        self.compile_since = wall0 if cold else None
         self.wind.reset(self.init.payload_pos, np.zeros(3))
         self.stop_requested = False
         previous = None
@@ -356,7 +362,7 @@ class Simulation:
         finally:
             if previous is not None:
                 signal.signal(signal.SIGINT, previous)
-        return rec.finish(status, time.perf_counter() - wall0, self.fallback_steps, self.qp_steps)
+        return rec.finish(status, time.perf_counter() - wall0 - self.compile_s, self.fallback_steps, self.qp_steps)
 
     def _loop(self, rec: Recorder, n_steps: int, progress) -> ExitStatus:
         self.fallback_steps = self.qp_steps = 0
