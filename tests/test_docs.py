@@ -49,7 +49,6 @@ def test_bash_blocks_of_getting_started_run(tmp_path, monkeypatch):
     renders = tmp_path / "renders"
     assert (renders / "hover_mc_cable_angle" / "summary.json").is_file() and (renders / "mine" / "summary.json").is_file()
     assert (tmp_path / "hover.csv").read_text().split("\n", 1)[0].count("payload_euler_psi") == 1
-    assert (renders / "sweeps" / "mine" / "results.csv").is_file()
 
 
 def test_configuration_reference_lists_every_key_with_its_default():

@@ -94,6 +94,9 @@ def test_first_run_in_a_fresh_cache_reports_the_compile_without_a_terminal(tmp_p
 
 def test_scenario_listing_is_aligned_and_served_from_its_cache(monkeypatch, tmp_path):
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+    shipped = catalog.data.known_scenarios()  # three of them (a 12-helicopter layout solve takes seconds)
+    some = {k: shipped[k] for k in ("fault_thrust_degradation_6heli", "hover_mc_cable_angle", "transport_8heli")}
+    monkeypatch.setattr(catalog.data, "known_scenarios", lambda: some)
     first = catalog.table()
     lines = [ln for ln in first.splitlines() if ln and not ln.startswith(("folders", "a scenario"))]
     starts = {ln.index(" kg  ") for ln in lines[1:]}
@@ -115,6 +118,7 @@ def test_scenario_listing_reloads_a_changed_file(monkeypatch, tmp_path):
     f = mine / "tiny.toml"
     f.write_text('[scenario]\nname = "tiny"\ndescription = "first"\n')
     monkeypatch.setenv("MULTILIFT_SCENARIO_PATH", str(mine))
+    monkeypatch.setattr(catalog.data, "known_scenarios", lambda: {"tiny": f})  # not the shipped ones (seconds)
     assert "first" in catalog.table()
     f.write_text('[scenario]\nname = "tiny"\ndescription = "second, longer"\n')
     assert "second, longer" in catalog.table()
@@ -189,9 +193,10 @@ def test_short_summary_counts_lists_and_caps_its_lines():
     res = {"a": 1.23456, "name": "x", "nested": {"b": 2, "deep": {"c": 3}}, "rows": [1, 2, 3], **{f"k{i}": i for i in range(20)}}
     lines = short_summary(res)
     assert lines[:5] == ["  a: 1.235", "  name: x", "  nested.b: 2", "  nested.deep: 1 entries", "  rows: 3 entries"]
-    assert len(lines) == 13 and lines[-1] == "  … 12 more"
+    assert len(lines) == 13 and lines[-1] == "  … 13 more"  # 25 lines, 12 shown
 
 
+@pytest.mark.slow  # the full 50 x 50 grid of both containers: ~12 s on 2 shared cores
 def test_analyze_writes_its_json_and_prints_a_short_summary(capsys, tmp_path):
     rc, out, err = _cli(capsys, "analyze", "geometry", "--out", tmp_path)
     assert rc == 0, err
