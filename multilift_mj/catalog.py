@@ -116,6 +116,8 @@ def resolved_toml(sc: Scenario, overrides: dict[str, Any] | None = None) -> str:
         f"{sc.scenario.name}: the resolved scenario{changed}, every key (defaults included).\n"
         "Copy, edit, and run it by path, or put it in a folder named by --scenario-dir / "
         f"${data.SCENARIO_PATH_ENV}.\n"
+        "`multilift run FILE` writes ./renders/<FILE's name>/ (mine.toml: renders/mine/), whatever\n"
+        "scenario.name says; a folder holding an earlier run gives way to <name>-2, … (--overwrite replaces).\n"
         "cable.damping_ns_per_m = nan: c = 2·1.2·sqrt(k·m/4); payload.inertia_kgm2 = []: uniform box;\n"
         'aero.table = "": the shipped table.'
     )

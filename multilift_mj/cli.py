@@ -16,11 +16,10 @@ from pathlib import Path
 from typing import Any, Sequence
 
 from multilift_mj import __version__
+from multilift_mj.cli_support import RENDERS, analysis_report, cmd_compile, fmt_factor, run_folder, sweep_folder
 from multilift_mj.config import ConfigError, load_scenario, parse_override
 from multilift_mj.data import SCENARIO_PATH_ENV
 
-#: Default output root: renders/ under the current directory (never the installation).
-RENDERS = Path("renders")
 #: Largest video frame side, px (MuJoCo's offscreen buffer; 8K).
 MAX_VIDEO_SIDE = 8192
 
@@ -180,24 +179,6 @@ def _fmt(v: Any, spec: str) -> str:
     return format(v, spec) if isinstance(v, (int, float)) else "n/a"
 
 
-def fmt_factor(v: Any) -> str:
-    """A realtime factor: whole numbers from 10 up, 2 significant digits below (0.054 → "0.054")."""
-    if not isinstance(v, (int, float)):
-        return "n/a"
-    return f"{v:.0f}" if v >= 10 else f"{v:.2g}"
-
-
-def run_folder(out: str | None, scenario: str, overwrite: bool) -> Path:
-    """The run's folder: --out, else ./renders/<the scenario file's stem>/ (a copy saved
-    as mine.toml writes renders/mine/, whatever its scenario.name); a folder holding an
-    earlier run gives way to NAME-2, NAME-3, … unless --overwrite (`outdirs`)."""
-    from multilift_mj import outdirs
-    from multilift_mj.config import resolve_path
-
-    path = Path(out) if out else RENDERS / resolve_path(scenario).stem
-    return outdirs.choose(path, outdirs.holds_run, overwrite, "run")
-
-
 def cmd_run(a: argparse.Namespace) -> int:
     sc = _scenario(a.scenario, a.set)
     if a.seed is not None and not 0 <= a.seed < 2**63:
@@ -235,19 +216,6 @@ def cmd_run(a: argparse.Namespace) -> int:
     if result.summary.get("interrupted"):
         print("multilift: interrupted: the run so far was written", file=sys.stderr)
         return 130
-    return 0
-
-
-def cmd_compile(a: argparse.Namespace) -> int:  # noqa: ARG001
-    from multilift_mj.run.warmup import warm_up
-
-    w = warm_up()
-    if not w.numba:
-        print("multilift: numba is off (MULTILIFT_NO_NUMBA) or unavailable: runs use the Python loop, nothing to compile")
-    elif w.compiled:
-        print(f"compiled the run loop in {w.seconds:.1f} s; cached in {w.cache_dir}")
-    else:
-        print(f"the run loop is compiled already (loaded from {w.cache_dir} in {w.seconds:.1f} s)")
     return 0
 
 
@@ -299,19 +267,18 @@ def cmd_plot(a: argparse.Namespace) -> int:
 def render_video(run_dir: Path, output=None, camera=None, fps: int = 30, size: str = "1280x720", speed=None, overwrite: bool = False) -> Path:
     from multilift_mj import outdirs, render
 
-    if output != "-":  # an earlier video stays: video-2.mp4, … unless --overwrite
-        output = outdirs.choose(Path(output) if output else run_dir / "video.mp4", Path.exists, overwrite, "video")
-
     _number("fps", fps, 0, 1000, lo_open=True)
     if speed is not None:
         _number("speed", speed, 0, 1e6, lo_open=True)
-    _out_file(output and str(output))
     if output == "-":
         raise UsageError("-o -: a video cannot go to standard output; give a file")
     try:
         wh = render.parse_size(size)
         if max(wh) > MAX_VIDEO_SIDE:
             raise ValueError(f"--size {size}: at most {MAX_VIDEO_SIDE} pixels a side")
+        _out_file(output)
+        # An earlier video stays (video-2.mp4, … unless --overwrite): said after every check.
+        output = outdirs.choose(Path(output) if output else run_dir / "video.mp4", outdirs.holds_video, overwrite, "video")
         return render.render_run(run_dir, output=output, camera=camera, fps=fps, size=wh, speed=speed)
     except (ValueError, FileNotFoundError) as e:
         raise UsageError(str(e)) from None
@@ -362,39 +329,8 @@ def cmd_analyze(a: argparse.Namespace) -> int:
 
         _scenario(a.scenario, None)  # bad name or file: one line, exit 2
         res = moment_response_study(out, a.scenario)
-    path = out / ANALYZE_JSON[a.study]
-    if a.study == "moment-response":  # the others write theirs
-        from multilift_mj.storage import write_text
-
-        write_text(path, json.dumps(res, indent=2, default=str) + "\n")
-    print("\n".join(short_summary(res)))
-    print(f"wrote {out} (everything: {path})")
+    print(analysis_report(a.study, out, res))
     return 0
-
-
-#: The JSON file each `multilift analyze` study leaves in its folder.
-ANALYZE_JSON = {"geometry": "geometry_summary.json", "controllability": "controllability_summary.json",
-                "li2014-rule": "li2014_rule.json", "moment-response": "moment_response.json"}
-
-
-def short_summary(res: Any, prefix: str = "", depth: int = 0, limit: int = 12) -> list[str]:
-    """A study's result in a few lines: its scalars (to 4 significant digits) by dotted
-    name, two levels deep; lists are counted, not printed (they are in the JSON file)."""
-    lines: list[str] = []
-    items = res.items() if isinstance(res, dict) else []
-    for k, v in items:
-        name = f"{prefix}{k}"
-        if isinstance(v, bool) or v is None or isinstance(v, str):
-            lines.append(f"  {name}: {v}")
-        elif isinstance(v, (int, float)):
-            lines.append(f"  {name}: {v:.4g}")
-        elif isinstance(v, dict) and depth < 1:
-            lines.extend(short_summary(v, f"{name}.", depth + 1, limit))
-        elif isinstance(v, (list, tuple, dict)):
-            lines.append(f"  {name}: {len(v)} entries")
-    if depth == 0 and len(lines) > limit:
-        lines = [*lines[:limit], f"  … {len(lines) - limit} more"]
-    return lines
 
 
 def cmd_validate(a: argparse.Namespace) -> int:
@@ -404,20 +340,6 @@ def cmd_validate(a: argparse.Namespace) -> int:
     run_validation(out, quick=a.quick)
     print(f"wrote {out / 'report.json'}")
     return 0
-
-
-def sweep_folder(a: argparse.Namespace) -> Path:
-    """--out as given (an earlier sweep there is refused unless --resume or --overwrite);
-    else ./renders/sweeps/<the scenario file's stem>/, where an earlier sweep gives way to
-    NAME-2, … (`outdirs`) unless --resume or --overwrite name it."""
-    if a.out:
-        return Path(a.out)
-    from multilift_mj import outdirs
-    from multilift_mj.config import resolve_path
-    from multilift_mj.sweep.execute import DEFAULT_SWEEP_ROOT
-
-    default = DEFAULT_SWEEP_ROOT / resolve_path(a.scenario).stem
-    return default if a.resume or a.overwrite else outdirs.choose(default, outdirs.holds_sweep, False, "sweep")
 
 
 def cmd_sweep(a: argparse.Namespace) -> int:
@@ -650,8 +572,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--overwrite", action="store_true", help="replace an earlier run in the folder (default: write NAME-2, NAME-3, …)")
     r.set_defaults(func=cmd_run)
 
-    c = sub.add_parser("compile", help="compile the run loop with numba now (once per installation; later runs load it)")
-    c.set_defaults(func=cmd_compile)
+    sub.add_parser("compile", help="compile the run loop with numba now (once per installation; later runs load it)").set_defaults(func=cmd_compile)
 
     m = sub.add_parser("model", help="write the scenario's MJCF")
     m.add_argument("scenario", help=SCENARIO_HELP)

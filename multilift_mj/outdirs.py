@@ -28,6 +28,12 @@ def holds_sweep(path: Path) -> bool:
     return path.is_dir() and any((path / m).exists() for m in SWEEP_MARKERS)
 
 
+def holds_video(path: Path) -> bool:
+    """An earlier video: a regular file (a symlink, FIFO or device is written through, and a
+    folder is refused by the output checks)."""
+    return path.is_file() and not path.is_symlink()
+
+
 def numbered(path: Path, k: int) -> Path:
     """``renders/NAME`` → ``renders/NAME-k``; ``video.mp4`` → ``video-k.mp4``."""
     return path.with_name(f"{path.stem}-{k}{path.suffix}")

@@ -14,7 +14,7 @@ ROOT = Path(__file__).resolve().parents[1] / "multilift_mj"
 
 #: Layers, lowest first: a module may import its own layer and those below.
 LAYERS = (
-    ("multilift_mj", "multilift_mj.lazy", "multilift_mj.constants", "multilift_mj.jit", "multilift_mj.names", "multilift_mj.frames", "multilift_mj.geometry", "multilift_mj.layout", "multilift_mj.storage",
+    ("multilift_mj", "multilift_mj.lazy", "multilift_mj.constants", "multilift_mj.jit", "multilift_mj.names", "multilift_mj.frames", "multilift_mj.geometry", "multilift_mj.layout", "multilift_mj.storage", "multilift_mj.outdirs",
      "multilift_mj.data", "multilift_mj.toml_text"),
     # the scenario, and the allocator's settings it takes its defaults and checks from
     ("multilift_mj.config", "multilift_mj.config_coerce", "multilift_mj.faults", "multilift_mj.catalog", "multilift_mj.control.allocation.settings", "multilift_mj.control.allocation.constraints"),
@@ -22,7 +22,7 @@ LAYERS = (
     ("multilift_mj.run",),
     ("multilift_mj.env", "multilift_mj.gym", "multilift_mj.marl", "multilift_mj.sweep", "multilift_mj.validation", "multilift_mj.studies", "multilift_mj.plots",
      "multilift_mj.render", "multilift_mj.bench", "multilift_mj.results", "multilift_mj.viewer"),
-    ("multilift_mj.cli", "multilift_mj.cli_results", "multilift_mj.__main__"),
+    ("multilift_mj.cli", "multilift_mj.cli_results", "multilift_mj.cli_support", "multilift_mj.__main__"),
 )
 MAX_LINES = 620
 

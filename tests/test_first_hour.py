@@ -13,7 +13,8 @@ from pathlib import Path
 import pytest
 
 from multilift_mj import catalog, outdirs
-from multilift_mj.cli import fmt_factor, main, short_summary, sweep_folder
+from multilift_mj.cli import main
+from multilift_mj.cli_support import fmt_factor, short_summary, sweep_folder
 
 SHORT = ["--set", "sim.duration_s=0.1", "--no-plots"]
 
@@ -141,7 +142,10 @@ def test_choose_numbers_the_folder_of_an_earlier_run(tmp_path, capsys):
     assert outdirs.choose(run, outdirs.holds_run, overwrite=True) == run
     video = tmp_path / "video.mp4"
     video.write_bytes(b"")
-    assert outdirs.choose(video, Path.exists, what="video") == tmp_path / "video-2.mp4"
+    assert outdirs.choose(video, outdirs.holds_video, what="video") == tmp_path / "video-2.mp4"
+    link = tmp_path / "link.mp4"
+    link.symlink_to(video)
+    assert outdirs.choose(link, outdirs.holds_video) == link and outdirs.choose(tmp_path, outdirs.holds_video) == tmp_path
 
 
 def test_two_runs_of_an_edited_copy_both_stay_and_overwrite_replaces(capsys, tmp_path, monkeypatch):

@@ -1,0 +1,97 @@
+"""What the CLI says and where it writes, for a newcomer's first hour (issue 31).
+
+* where a result goes (`run_folder`, `sweep_folder`: an earlier one is never replaced
+  silently, `multilift_mj.outdirs`);
+* how a realtime factor is printed (`fmt_factor`) and a study's result summarised
+  (`short_summary`: the full result is a JSON file in the study's folder);
+* `multilift compile` (`cmd_compile`: numba's cache built ahead of the first run).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any
+
+#: Default output root: renders/ under the current directory (never the installation).
+RENDERS = Path("renders")
+#: The JSON file each `multilift analyze` study leaves in its folder.
+ANALYZE_JSON = {"geometry": "geometry_summary.json", "controllability": "controllability_summary.json",
+                "li2014-rule": "li2014_rule.json", "moment-response": "moment_response.json"}
+
+
+def fmt_factor(v: Any) -> str:
+    """A realtime factor: whole numbers from 10 up, 2 significant digits below (0.054 → "0.054")."""
+    if not isinstance(v, (int, float)):
+        return "n/a"
+    return f"{v:.0f}" if v >= 10 else f"{v:.2g}"
+
+
+def run_folder(out: str | None, scenario: str, overwrite: bool) -> Path:
+    """The run's folder: --out, else ./renders/<the scenario file's stem>/ (a copy saved
+    as mine.toml writes renders/mine/, whatever its scenario.name); a folder holding an
+    earlier run gives way to NAME-2, NAME-3, … unless --overwrite (`outdirs`)."""
+    from multilift_mj import outdirs
+    from multilift_mj.config import resolve_path
+
+    path = Path(out) if out else RENDERS / resolve_path(scenario).stem
+    return outdirs.choose(path, outdirs.holds_run, overwrite, "run")
+
+
+def sweep_folder(a: argparse.Namespace) -> Path:
+    """--out as given (an earlier sweep there is refused unless --resume or --overwrite);
+    else ./renders/sweeps/<the scenario file's stem>/, where an earlier sweep gives way to
+    NAME-2, … (`outdirs`) unless --resume or --overwrite name it."""
+    if a.out:
+        return Path(a.out)
+    from multilift_mj import outdirs
+    from multilift_mj.config import resolve_path
+    from multilift_mj.sweep.execute import DEFAULT_SWEEP_ROOT
+
+    default = DEFAULT_SWEEP_ROOT / resolve_path(a.scenario).stem
+    return default if a.resume or a.overwrite else outdirs.choose(default, outdirs.holds_sweep, False, "sweep")
+
+
+def cmd_compile(a: argparse.Namespace) -> int:  # noqa: ARG001
+    from multilift_mj.run.warmup import warm_up
+
+    w = warm_up()
+    if not w.numba:
+        print("multilift: numba is off (MULTILIFT_NO_NUMBA) or unavailable: runs use the Python loop, nothing to compile")
+    elif w.compiled:
+        print(f"compiled the run loop in {w.seconds:.1f} s; cached in {w.cache_dir}")
+    else:
+        print(f"the run loop is compiled already (loaded from {w.cache_dir} in {w.seconds:.1f} s)")
+    return 0
+
+
+def analysis_report(study: str, out: Path, res: dict[str, Any]) -> str:
+    """What `multilift analyze` prints: a short summary and where the full JSON is (written
+    here for moment-response; the other studies write theirs)."""
+    path = out / ANALYZE_JSON[study]
+    if study == "moment-response":
+        from multilift_mj.storage import write_text
+
+        write_text(path, json.dumps(res, indent=2, default=str) + "\n")
+    return "\n".join([*short_summary(res), f"wrote {out} (everything: {path})"])
+
+
+def short_summary(res: Any, prefix: str = "", depth: int = 0, limit: int = 12) -> list[str]:
+    """A study's result in a few lines: its scalars (to 4 significant digits) by dotted
+    name, two levels deep; lists are counted, not printed (they are in the JSON file)."""
+    lines: list[str] = []
+    items = res.items() if isinstance(res, dict) else []
+    for k, v in items:
+        name = f"{prefix}{k}"
+        if isinstance(v, bool) or v is None or isinstance(v, str):
+            lines.append(f"  {name}: {v}")
+        elif isinstance(v, (int, float)):
+            lines.append(f"  {name}: {v:.4g}")
+        elif isinstance(v, dict) and depth < 1:
+            lines.extend(short_summary(v, f"{name}.", depth + 1, limit))
+        elif isinstance(v, (list, tuple, dict)):
+            lines.append(f"  {name}: {len(v)} entries")
+    if depth == 0 and len(lines) > limit:
+        lines = [*lines[:limit], f"  … {len(lines) - limit} more"]
+    return lines
