@@ -4,7 +4,8 @@ VENV := .venv
 BIN := $(VENV)/bin
 export MUJOCO_GL ?= egl
 
-.PHONY: demo test test-all test-slow docs compile install install-dev install-docs bench models wheel-check clean
+.PHONY: demo test test-all test-slow docs compile install install-dev install-docs bench models \
+	wheel-check clean
 
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
@@ -35,7 +36,7 @@ test: install-dev
 	$(BIN)/multilift compile
 	$(BIN)/python -m pytest -q
 
-# Only the long cases (full transport flights, whole studies); CI runs them after `make test`.
+# Only the long cases (full flights, studies, Dask clusters, ...); CI runs them after `make test`.
 test-slow: install-dev
 	$(BIN)/multilift compile
 	$(BIN)/python -m pytest -q -m slow

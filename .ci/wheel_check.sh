@@ -12,7 +12,8 @@ set -euo pipefail
 src="$(cd "$(dirname "$0")/.." && pwd)"
 if [ -n "${1:-}" ]; then mkdir -p "$1" && work="$(cd "$1" && pwd)"; else work="$(mktemp -d)"; fi
 PY="${PY:-python3}"
-unset PYTHONPATH VIRTUAL_ENV
+# NUMBA_CACHE_DIR unset: the fresh install compiles into its own cache (the first run's check).
+unset PYTHONPATH VIRTUAL_ENV NUMBA_CACHE_DIR MULTILIFT_NO_NUMBA
 say() { printf '\n== wheel check: %s\n' "$*"; }
 
 say "build sdist and wheel ($("$PY" --version))"
@@ -61,8 +62,13 @@ echo "$version"
 "$ml" scenarios | tee scenarios.txt
 for s in hover_mc_cable_angle hover_mc_stiffness transport_4heli transport_6heli; do grep -q "^$s " scenarios.txt; done
 "$ml" scenarios show transport_4heli >show.toml && grep -q '^\[control\]' show.toml
-"$ml" run hover_mc_cable_angle --set sim.duration_s=5 --no-plots
+# The first run, no terminal attached: it says on stderr that it compiles and how long that
+# took; the compile is not in its realtime factor, and no summary line prints "0x".
+"$ml" run hover_mc_cable_angle --set sim.duration_s=5 --no-plots </dev/null >first.out 2>first.err
+cat first.out first.err
 test -s renders/hover_mc_cable_angle/summary.json
+grep -q "compiling the run loop" first.err && grep -Eq "compiled the run loop in [0-9.]+ s" first.err \
+  || { echo "the first run of a fresh install did not announce its compile on stderr"; exit 1; }
 "$ml" export renders/hover_mc_cable_angle --format netcdf -o run.nc  # the declared netCDF engine is there
 "$ml" export renders/hover_mc_cable_angle --format parquet
 "$ml" sweep hover_mc_cable_angle --grid cable.angle_deg=37 --grid wind.speed_mps=2,6 --seeds 1 --set sim.duration_s=2 --workers 2
@@ -80,8 +86,15 @@ PYEOF
 test -s renders/hover_mc_cable_angle/timeseries.parquet
 "$ml" model transport_4heli -o transport_4heli.xml
 head -c 8 transport_4heli.xml | grep -q '<mujoco'
-"$ml" run ./show.toml --set sim.duration_s=1 --no-plots --out by_path  # a scenario by path
+start=$(date +%s.%N)
+# a scenario by path; a later run, from the cache
+"$ml" run ./show.toml --set sim.duration_s=1 --no-plots --out by_path </dev/null >second.out 2>second.err
+took="$("$PY" -c "import sys; a, b = map(float, sys.argv[1:]); print(round(b - a, 1))" "$start" "$(date +%s.%N)")"
+echo "a later run, from the cache: $took s in all"
+cat second.out second.err
 test -s by_path/summary.json
+! grep -q "compil" second.err || { echo "a later run compiled again"; exit 1; }
+! grep -q " 0x real time" first.out second.out || { echo "a summary printed 0x real time"; exit 1; }
 
 say "nothing written into the installation"
 find "$site" -type f -not -path '*/__pycache__/*' | sort >"$work/installed.after"

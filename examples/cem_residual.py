@@ -15,7 +15,8 @@ learnt mean is then flown on held-out seeds. Headless; run it as
 
     python examples/cem_residual.py --iterations 8
 
-or call :func:`run` (the learning test does; about 20 s on 2 cores).
+or call :func:`run` (the learning test does: 43–60 s measured on a shared 2-core machine,
+about 10 s with a core to itself).
 """
 
 from __future__ import annotations

@@ -16,7 +16,6 @@ from typing import Any
 from multilift_mj import data, storage, toml_text
 from multilift_mj.config import ConfigError, Scenario, load_scenario, sc_to_raw
 
-
 #: The listing's cache: one entry per scenario file (path, size, mtime), for this source
 #: version. Loading a scenario validates it in full (a 12-helicopter file solves its
 #: formation layout, ~3 s), which a list of names need not repeat.
@@ -91,10 +90,14 @@ def rows() -> list[dict[str, Any]]:
     return out
 
 
+def _kg(mass: float | None) -> str:
+    return "?" if mass is None else f"{mass:.0f} kg"
+
+
 def table() -> str:
     """One line per scenario (name, N, payload, what), then the folders searched."""
     rs = rows()
-    cells = [("?" if r["n"] is None else str(r["n"]), "?" if r["payload_kg"] is None else f"{r['payload_kg']:.0f} kg") for r in rs]
+    cells = [("?" if r["n"] is None else str(r["n"]), _kg(r["payload_kg"])) for r in rs]
     width = max([len("NAME"), *(len(r["name"]) for r in rs)])
     wn = max([1, *(len(n) for n, _ in cells)])
     wkg = max([len("PAYLOAD"), *(len(kg) for _, kg in cells)])
@@ -117,7 +120,8 @@ def resolved_toml(sc: Scenario, overrides: dict[str, Any] | None = None) -> str:
         "Copy, edit, and run it by path, or put it in a folder named by --scenario-dir / "
         f"${data.SCENARIO_PATH_ENV}.\n"
         "`multilift run FILE` writes ./renders/<FILE's name>/ (mine.toml: renders/mine/), whatever\n"
-        "scenario.name says; a folder holding an earlier run gives way to <name>-2, … (--overwrite replaces).\n"
+        "scenario.name says; a folder holding an earlier run gives way to <name>-2, …\n"
+        "(--overwrite replaces).\n"
         "cable.damping_ns_per_m = nan: c = 2·1.2·sqrt(k·m/4); payload.inertia_kgm2 = []: uniform box;\n"
         'aero.table = "": the shipped table.'
     )

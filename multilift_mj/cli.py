@@ -15,8 +15,8 @@ import sys
 from pathlib import Path
 from typing import Any, Sequence
 
-from multilift_mj import __version__
-from multilift_mj.cli_support import RENDERS, analysis_report, cmd_compile, fmt_factor, run_folder, sweep_folder
+from multilift_mj import __version__, cli_support
+from multilift_mj.cli_support import RENDERS, analysis_report, fmt_factor, run_folder, sweep_folder
 from multilift_mj.config import ConfigError, load_scenario, parse_override
 from multilift_mj.data import SCENARIO_PATH_ENV
 
@@ -264,8 +264,9 @@ def cmd_plot(a: argparse.Namespace) -> int:
     return 0
 
 
-def render_video(run_dir: Path, output=None, camera=None, fps: int = 30, size: str = "1280x720", speed=None, overwrite: bool = False) -> Path:
-    from multilift_mj import outdirs, render
+def render_video(run_dir: Path, output=None, camera=None, fps: int = 30, size: str = "1280x720", speed=None,
+                 overwrite: bool = False) -> Path:
+    from multilift_mj import render
 
     _number("fps", fps, 0, 1000, lo_open=True)
     if speed is not None:
@@ -277,8 +278,7 @@ def render_video(run_dir: Path, output=None, camera=None, fps: int = 30, size: s
         if max(wh) > MAX_VIDEO_SIDE:
             raise ValueError(f"--size {size}: at most {MAX_VIDEO_SIDE} pixels a side")
         _out_file(output)
-        # An earlier video stays (video-2.mp4, … unless --overwrite): said after every check.
-        output = outdirs.choose(Path(output) if output else run_dir / "video.mp4", outdirs.holds_video, overwrite, "video")
+        output = cli_support.video_target(output, run_dir, overwrite)  # after every check
         return render.render_run(run_dir, output=output, camera=camera, fps=fps, size=wh, speed=speed)
     except (ValueError, FileNotFoundError) as e:
         raise UsageError(str(e)) from None
@@ -485,7 +485,7 @@ def _register_tools(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--fps", type=int, default=30, help="video frames per second")
     p.add_argument("--size", default="1280x720", help="WxH, even numbers")
     p.add_argument("--speed", type=float, help="playback speed-up (default: ~60 s of video)")
-    p.add_argument("--overwrite", action="store_true", help="replace an earlier video (default: write video-2.mp4, …)")
+    cli_support.add_overwrite(p, "video", "video-2.mp4, …")
     p.set_defaults(func=cmd_render)
 
     p = sub.add_parser("wind", help="generate a Dryden turbulence realisation and its PSD check")
@@ -564,15 +564,15 @@ def build_parser() -> argparse.ArgumentParser:
 
     r = sub.add_parser("run", help="run a scenario headless and write its run folder")
     r.add_argument("scenario", help=SCENARIO_HELP)
-    r.add_argument("--out", help="run folder (default ./renders/<scenario file name>/; NAME-2, … if it holds a run)")
+    r.add_argument("--out", help="run folder (default ./renders/<file name>/; NAME-2, … if it holds a run)")
     r.add_argument("--seed", type=int, help="override sim.seed")
     r.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario key (repeatable)")
     r.add_argument("--no-plots", action="store_true", help="skip the plots")
     r.add_argument("--video", action="store_true", help="render video.mp4 after the run")
-    r.add_argument("--overwrite", action="store_true", help="replace an earlier run in the folder (default: write NAME-2, NAME-3, …)")
+    cli_support.add_overwrite(r, "run in the folder", "NAME-2, NAME-3, …")
     r.set_defaults(func=cmd_run)
 
-    sub.add_parser("compile", help="compile the run loop with numba now (once per installation; later runs load it)").set_defaults(func=cmd_compile)
+    cli_support.register_compile(sub)
 
     m = sub.add_parser("model", help="write the scenario's MJCF")
     m.add_argument("scenario", help=SCENARIO_HELP)

@@ -4,7 +4,8 @@
   silently, `multilift_mj.outdirs`);
 * how a realtime factor is printed (`fmt_factor`) and a study's result summarised
   (`short_summary`: the full result is a JSON file in the study's folder);
-* `multilift compile` (`cmd_compile`: numba's cache built ahead of the first run).
+* `multilift compile` (`cmd_compile`: numba's cache built ahead of the first run);
+* the `--overwrite` options (`add_overwrite`) and a video's target (`video_target`).
 """
 
 from __future__ import annotations
@@ -17,8 +18,12 @@ from typing import Any
 #: Default output root: renders/ under the current directory (never the installation).
 RENDERS = Path("renders")
 #: The JSON file each `multilift analyze` study leaves in its folder.
-ANALYZE_JSON = {"geometry": "geometry_summary.json", "controllability": "controllability_summary.json",
-                "li2014-rule": "li2014_rule.json", "moment-response": "moment_response.json"}
+ANALYZE_JSON = {
+    "geometry": "geometry_summary.json",
+    "controllability": "controllability_summary.json",
+    "li2014-rule": "li2014_rule.json",
+    "moment-response": "moment_response.json",
+}
 
 
 def fmt_factor(v: Any) -> str:
@@ -50,7 +55,30 @@ def sweep_folder(a: argparse.Namespace) -> Path:
     from multilift_mj.sweep.execute import DEFAULT_SWEEP_ROOT
 
     default = DEFAULT_SWEEP_ROOT / resolve_path(a.scenario).stem
-    return default if a.resume or a.overwrite else outdirs.choose(default, outdirs.holds_sweep, False, "sweep")
+    return (
+        default if a.resume or a.overwrite else outdirs.choose(default, outdirs.holds_sweep, False, "sweep")
+    )
+
+
+def video_target(output: str | Path | None, run_dir: Path, overwrite: bool) -> Path:
+    """Where `multilift render` writes: -o, else RUN/video.mp4; an earlier video there stays
+    (video-2.mp4, … unless --overwrite; `outdirs`). Called after every other check."""
+    from multilift_mj import outdirs
+
+    return outdirs.choose(Path(output or run_dir / "video.mp4"), outdirs.holds_video, overwrite, "video")
+
+
+def add_overwrite(p: argparse.ArgumentParser, what: str, default: str) -> None:
+    p.add_argument(
+        "--overwrite", action="store_true", help=f"replace an earlier {what} (default: write {default})"
+    )
+
+
+def register_compile(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "compile", help="compile the run loop with numba now (once per installation; later runs load it)"
+    )
+    p.set_defaults(func=cmd_compile)
 
 
 def cmd_compile(a: argparse.Namespace) -> int:  # noqa: ARG001
@@ -58,7 +86,10 @@ def cmd_compile(a: argparse.Namespace) -> int:  # noqa: ARG001
 
     w = warm_up()
     if not w.numba:
-        print("multilift: numba is off (MULTILIFT_NO_NUMBA) or unavailable: runs use the Python loop, nothing to compile")
+        print(
+            "multilift: numba is off (MULTILIFT_NO_NUMBA) or unavailable: runs use the Python loop, "
+            "nothing to compile"
+        )
     elif w.compiled:
         print(f"compiled the run loop in {w.seconds:.1f} s; cached in {w.cache_dir}")
     else:

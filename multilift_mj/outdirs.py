@@ -39,7 +39,9 @@ def numbered(path: Path, k: int) -> Path:
     return path.with_name(f"{path.stem}-{k}{path.suffix}")
 
 
-def choose(path: str | Path, taken: Callable[[Path], bool], overwrite: bool = False, what: str = "run") -> Path:
+def choose(
+    path: str | Path, taken: Callable[[Path], bool], overwrite: bool = False, what: str = "run"
+) -> Path:
     """`path`, or, where `taken(path)` (it holds an earlier result) and not `overwrite`,
     the first numbered sibling that is neither taken nor otherwise in use (said on stderr)."""
     path = Path(path)
@@ -48,8 +50,12 @@ def choose(path: str | Path, taken: Callable[[Path], bool], overwrite: bool = Fa
     for k in range(2, MAX_SUFFIX):
         cand = numbered(path, k)
         if not cand.exists():
-            print(f"multilift: {path} holds an earlier {what}; writing {cand} (--overwrite replaces the earlier one)",
-                  file=sys.stderr, flush=True)
+            print(
+                f"multilift: {path} holds an earlier {what}; writing {cand} "
+                "(--overwrite replaces the earlier one)",
+                file=sys.stderr,
+                flush=True,
+            )
             return cand
     from multilift_mj.storage import OutputError
 

@@ -26,10 +26,12 @@ def _hook():
 
 def _bash_in(folder: Path):
     """mktestdocs' bash executor, in `folder`, with `multilift` the package under test."""
-    multilift = f"multilift() {{ {shlex.quote(sys.executable)} -m multilift_mj \"$@\"; }}\n"
+    multilift = f'multilift() {{ {shlex.quote(sys.executable)} -m multilift_mj "$@"; }}\n'
 
     def run(source: str) -> None:
-        subprocess.run(["bash", "-e", "-c", multilift + source], cwd=folder, check=True, stdin=subprocess.DEVNULL)
+        subprocess.run(
+            ["bash", "-e", "-c", multilift + source], cwd=folder, check=True, stdin=subprocess.DEVNULL
+        )
 
     return run
 
@@ -47,7 +49,9 @@ def test_bash_blocks_of_getting_started_run(tmp_path, monkeypatch):
     monkeypatch.setitem(mktestdocs.__main__._executors, "bash", _bash_in(tmp_path))
     mktestdocs.check_md_file(DOCS / "getting-started.md", lang="bash")
     renders = tmp_path / "renders"
-    assert (renders / "hover_mc_cable_angle" / "summary.json").is_file() and (renders / "mine" / "summary.json").is_file()
+    assert (renders / "hover_mc_cable_angle" / "summary.json").is_file() and (
+        renders / "mine" / "summary.json"
+    ).is_file()
     assert (tmp_path / "hover.csv").read_text().split("\n", 1)[0].count("payload_euler_psi") == 1
 
 
@@ -68,7 +72,12 @@ def test_site_builds_in_strict_mode(tmp_path):
     pytest.importorskip("mkdocs")
     pytest.importorskip("material")
     pytest.importorskip("mkdocstrings")
-    p = subprocess.run([sys.executable, "-m", "mkdocs", "build", "--strict", "-q", "-d", str(tmp_path / "site")],
-                       cwd=ROOT, capture_output=True, text=True, env={**__import__("os").environ, "NO_MKDOCS_2_WARNING": "1"})
+    p = subprocess.run(
+        [sys.executable, "-m", "mkdocs", "build", "--strict", "-q", "-d", str(tmp_path / "site")],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        env={**__import__("os").environ, "NO_MKDOCS_2_WARNING": "1"},
+    )
     assert p.returncode == 0, p.stdout[-3000:] + p.stderr[-3000:]
     assert "formation.layout" in (tmp_path / "site" / "configuration" / "index.html").read_text()

@@ -28,8 +28,18 @@ def _cli(capsys, *args) -> tuple[int, str, str]:
 # --------------------------------------------------------------------- realtime factor
 
 
-@pytest.mark.parametrize(("value", "text"), [(0.054, "0.054"), (0.0541, "0.054"), (3.14159, "3.1"), (9.4, "9.4"),
-                                             (10.4, "10"), (603.4, "603"), (None, "n/a")])
+@pytest.mark.parametrize(
+    ("value", "text"),
+    [
+        (0.054, "0.054"),
+        (0.0541, "0.054"),
+        (3.14159, "3.1"),
+        (9.4, "9.4"),
+        (10.4, "10"),
+        (603.4, "603"),
+        (None, "n/a"),
+    ],
+)
 def test_realtime_factor_below_10_has_two_significant_digits(value, text):
     assert fmt_factor(value) == text
 
@@ -76,15 +86,28 @@ def test_first_run_in_a_fresh_cache_reports_the_compile_without_a_terminal(tmp_p
     """No terminal attached, an empty numba cache: the first run says it compiles and how long
     it took; the second loads the cache, starts within 2 s and prints no `0x`."""
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
-    cmd = [sys.executable, "-m", "multilift_mj", "run", "hover_mc_cable_angle", "--set", "sim.duration_s=2", "--no-plots"]
-    first = subprocess.run(cmd, cwd=tmp_path, env=env, capture_output=True, text=True, stdin=subprocess.DEVNULL)
+    cmd = [
+        sys.executable,
+        "-m",
+        "multilift_mj",
+        "run",
+        "hover_mc_cable_angle",
+        "--set",
+        "sim.duration_s=2",
+        "--no-plots",
+    ]
+    first = subprocess.run(
+        cmd, cwd=tmp_path, env=env, capture_output=True, text=True, stdin=subprocess.DEVNULL
+    )
     assert first.returncode == 0, first.stderr
     assert "compiling the run loop" in first.stderr and "compiled the run loop in" in first.stderr
     secs = float(first.stderr.split("compiled the run loop in ")[1].split(" s")[0])
     assert secs > 1.0
     summary = json.loads((tmp_path / "renders" / "hover_mc_cable_angle" / "summary.json").read_text())
     assert summary["wall_time_s"] < secs and summary["realtime_factor"] > 1.0
-    second = subprocess.run(cmd, cwd=tmp_path, env=env, capture_output=True, text=True, stdin=subprocess.DEVNULL)
+    second = subprocess.run(
+        cmd, cwd=tmp_path, env=env, capture_output=True, text=True, stdin=subprocess.DEVNULL
+    )
     assert second.returncode == 0 and "compiling" not in second.stderr
     assert " 0x real time" not in first.stdout + second.stdout
     assert (tmp_path / "renders" / "hover_mc_cable_angle-2" / "summary.json").is_file()
@@ -96,7 +119,9 @@ def test_first_run_in_a_fresh_cache_reports_the_compile_without_a_terminal(tmp_p
 def test_scenario_listing_is_aligned_and_served_from_its_cache(monkeypatch, tmp_path):
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
     shipped = catalog.data.known_scenarios()  # three of them (a 12-helicopter layout solve takes seconds)
-    some = {k: shipped[k] for k in ("fault_thrust_degradation_6heli", "hover_mc_cable_angle", "transport_8heli")}
+    some = {
+        k: shipped[k] for k in ("fault_thrust_degradation_6heli", "hover_mc_cable_angle", "transport_8heli")
+    }
     monkeypatch.setattr(catalog.data, "known_scenarios", lambda: some)
     first = catalog.table()
     lines = [ln for ln in first.splitlines() if ln and not ln.startswith(("folders", "a scenario"))]
@@ -119,11 +144,13 @@ def test_scenario_listing_reloads_a_changed_file(monkeypatch, tmp_path):
     f = mine / "tiny.toml"
     f.write_text('[scenario]\nname = "tiny"\ndescription = "first"\n')
     monkeypatch.setenv("MULTILIFT_SCENARIO_PATH", str(mine))
-    monkeypatch.setattr(catalog.data, "known_scenarios", lambda: {"tiny": f})  # not the shipped ones (seconds)
+    monkeypatch.setattr(
+        catalog.data, "known_scenarios", lambda: {"tiny": f}
+    )  # not the shipped ones (seconds)
     assert "first" in catalog.table()
     f.write_text('[scenario]\nname = "tiny"\ndescription = "second, longer"\n')
     assert "second, longer" in catalog.table()
-    f.write_text('[helicopters]\ncount = 2\n')
+    f.write_text("[helicopters]\ncount = 2\n")
     assert "(does not load:" in catalog.table()
 
 
@@ -145,7 +172,10 @@ def test_choose_numbers_the_folder_of_an_earlier_run(tmp_path, capsys):
     assert outdirs.choose(video, outdirs.holds_video, what="video") == tmp_path / "video-2.mp4"
     link = tmp_path / "link.mp4"
     link.symlink_to(video)
-    assert outdirs.choose(link, outdirs.holds_video) == link and outdirs.choose(tmp_path, outdirs.holds_video) == tmp_path
+    assert (
+        outdirs.choose(link, outdirs.holds_video) == link
+        and outdirs.choose(tmp_path, outdirs.holds_video) == tmp_path
+    )
 
 
 def test_two_runs_of_an_edited_copy_both_stay_and_overwrite_replaces(capsys, tmp_path, monkeypatch):
@@ -194,9 +224,21 @@ def test_gym_errors_name_the_keyword_not_set():
 
 
 def test_short_summary_counts_lists_and_caps_its_lines():
-    res = {"a": 1.23456, "name": "x", "nested": {"b": 2, "deep": {"c": 3}}, "rows": [1, 2, 3], **{f"k{i}": i for i in range(20)}}
+    res = {
+        "a": 1.23456,
+        "name": "x",
+        "nested": {"b": 2, "deep": {"c": 3}},
+        "rows": [1, 2, 3],
+        **{f"k{i}": i for i in range(20)},
+    }
     lines = short_summary(res)
-    assert lines[:5] == ["  a: 1.235", "  name: x", "  nested.b: 2", "  nested.deep: 1 entries", "  rows: 3 entries"]
+    assert lines[:5] == [
+        "  a: 1.235",
+        "  name: x",
+        "  nested.b: 2",
+        "  nested.deep: 1 entries",
+        "  rows: 3 entries",
+    ]
     assert len(lines) == 13 and lines[-1] == "  … 13 more"  # 25 lines, 12 shown
 
 
@@ -208,3 +250,71 @@ def test_analyze_writes_its_json_and_prints_a_short_summary(capsys, tmp_path):
     assert f"everything: {tmp_path / 'geometry_summary.json'}" in out
     full = json.loads((tmp_path / "geometry_summary.json").read_text())
     assert full["spec_4_point_cond"] == pytest.approx(4.279, abs=1e-3)
+
+
+# --------------------------------------------------------------------- extras and a quick listing
+
+
+def _closure(requirements: list[str]) -> dict[str, str]:
+    """Every distribution that `requirements` pull, transitively, through the installed
+    metadata (markers evaluated, requested extras followed): name -> who asked for it."""
+    from importlib import metadata
+
+    from packaging.requirements import Requirement
+    from packaging.utils import canonicalize_name
+
+    seen: dict[str, str] = {}
+    todo = [(Requirement(r), "[rl]") for r in requirements]
+    while todo:
+        req, parent = todo.pop()
+        name = canonicalize_name(req.name)
+        if name in seen:
+            continue
+        seen[name] = parent
+        try:
+            dist = metadata.distribution(req.name)
+        except metadata.PackageNotFoundError:
+            continue  # not installed: its requirements unknown (the dev extra installs the rl ones)
+        for text in dist.requires or []:
+            sub = Requirement(text)
+            if sub.marker is None or any(sub.marker.evaluate({"extra": e}) for e in ("", *req.extras)):
+                todo.append((sub, name))
+    return seen
+
+
+def test_the_rl_extra_pulls_no_torch_and_brings_what_shimmys_wrapper_imports():
+    import tomllib
+
+    pytest.importorskip("packaging")
+    extras = tomllib.loads((Path(__file__).resolve().parents[1] / "pyproject.toml").read_text())["project"][
+        "optional-dependencies"
+    ]
+    pulled = _closure(extras["rl"])
+    for name in ("gymnasium", "pettingzoo", "dm-control", "shimmy", "imageio"):
+        assert name in pulled, name
+    heavy = {
+        n: p
+        for n, p in pulled.items()
+        if n in ("torch", "stable-baselines3", "jax", "tensorflow") or n.startswith("nvidia-")
+    }
+    assert not heavy, heavy
+    assert "stable-baselines3" in " ".join(extras["train"]) and "multilift_mj[rl]" in extras["train"]
+
+
+def test_listing_the_scenarios_imports_no_simulator(tmp_path):
+    """`multilift scenarios` served from its cache loads no scenario (which imports scipy), nor
+    MuJoCo or numba: what keeps it under a second after the first call."""
+    code = (
+        "import sys, contextlib, io\nfrom multilift_mj import data\nfrom multilift_mj.cli import main\n"
+        "full = data.known_scenarios()  # three of them (a 12-helicopter layout solve takes seconds)\n"
+        "some = ('hover_mc_cable_angle', 'transport_8heli', 'step_gust_4heli')\n"
+        "data.known_scenarios = lambda: {k: full[k] for k in some}\n"
+        "with contextlib.redirect_stdout(io.StringIO()):\n    assert main(['scenarios']) == 0\n"
+        "print(sorted(m for m in ('mujoco', 'numba', 'scipy', 'matplotlib', 'xarray') if m in sys.modules))"
+    )
+    env = {**os.environ, "XDG_CACHE_HOME": str(tmp_path / "cache")}
+    for _ in range(2):  # the first call fills the cache (it loads each scenario), the second reads it
+        p = subprocess.run(
+            [sys.executable, "-c", code], cwd=tmp_path, env=env, capture_output=True, text=True, check=True
+        )
+    assert p.stdout.strip() == "[]", p.stdout + p.stderr

@@ -1,6 +1,7 @@
-"""A baseline that learns, in the default suite with numpy only: the cross-entropy method on a
-linear residual policy (examples/cem_residual.py) beats its starting policy — the project's own
-controller — by a stated margin, on its training seeds and on seeds it never saw."""
+"""A baseline that learns, with numpy only (a slow case: `make test-slow`, CI): the
+cross-entropy method on a linear residual policy (examples/cem_residual.py) beats its
+starting policy — the project's own controller — by a stated margin, on its training
+seeds and on seeds it never saw."""
 
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ import importlib.util
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 #: Required improvement of the return (an error-time integral, < 0) over the starting policy.
@@ -22,6 +24,7 @@ def _example(name: str):
     return module
 
 
+@pytest.mark.slow  # 120 episodes: ~45 s on 2 shared cores (make test-slow, CI)
 def test_cem_learns_a_residual_that_beats_the_project_controller():
     cem = _example("cem_residual")
     out = cem.run(iterations=5, population=12, elite=4, sigma0=0.7, seed=0, verbose=False)  # ~20 s on 2 cores

@@ -198,6 +198,7 @@ def test_tasks_carry_the_scenario_not_its_path(tmp_path):
     assert rec["summary"]["scenario"] == "elsewhere" and rec["values"] == {"cable.angle_deg": 37.0, "wind.speed_mps": 6.0}
 
 
+@pytest.mark.slow  # a Dask LocalCluster: ~17 s on 2 shared cores (make test-slow, CI)
 def test_dask_workers_without_the_scenario_file_match_a_local_sweep(tmp_path, monkeypatch):
     """A Dask cluster named by its scheduler file; the scenario file is deleted once the
     sweep is planned, so the workers can only have what the tasks carry."""

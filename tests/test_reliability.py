@@ -405,6 +405,7 @@ def test_second_sweep_on_one_folder_is_refused(tmp_path):
     assert len(plan.tasks) == 4
 
 
+@pytest.mark.slow  # three sweeps with worker processes: ~13 s on 2 shared cores (make test-slow, CI)
 def test_bad_records_are_set_aside_and_rerun(tmp_path, capfd):
     out = tmp_path / "sweep"
     grid = {"cable.angle_deg": [37], "wind.speed_mps": [2, 6, 10]}

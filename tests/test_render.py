@@ -50,7 +50,8 @@ def _container_mask(img: np.ndarray) -> np.ndarray:
 # --- scene ---------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("n", [3, 4, 6, 16])
+# 16: its formation layout is an SLSQP solve, ~70 s on 2 shared cores (make test-slow).
+@pytest.mark.parametrize("n", [3, 4, 6, pytest.param(16, marks=pytest.mark.slow)])
 def test_visuals_add_no_mass_or_contact(n):
     sim = _hover(n)
     m = sim.model

@@ -77,6 +77,7 @@ def test_warp_off_and_in_cruise():
     assert np.all(ws.sig == 1.0) and abs(ws.delay[0]) < 1e-9
 
 
+@pytest.mark.slow  # 142 s of a six-helicopter flight: ~22 s on 2 shared cores (make test-slow, CI)
 def test_a_helicopter_lost_while_accelerating_is_recovered_by_the_rule(monkeypatch):
     """fault_heli_loss_6heli with the loss at 150 s (in its shipped sweep grid): with the
     rule the five recover (the reference falls 31 s behind its schedule); without it the

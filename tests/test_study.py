@@ -133,6 +133,7 @@ def _table_rows(text: str, heading: str) -> list[list[str]]:
     return rows
 
 
+@pytest.mark.slow  # the tiny study (every experiment once): ~25 s on 2 shared cores (make test-slow, CI)
 def test_tiny_study_writes_every_published_cell_beside_ours(tiny):
     doc = json.loads(tiny.study_json.read_text())
     text = tiny.report.read_text()
@@ -182,6 +183,7 @@ def test_tiny_study_writes_every_published_cell_beside_ours(tiny):
         assert (tiny.out_dir / "figures" / f"{name}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+@pytest.mark.slow  # the tiny study, resumed (make test-slow, CI)
 def test_tiny_study_resumes_and_refuses_other_options(tiny):
     before = {p: p.stat().st_mtime_ns for p in tiny.out_dir.rglob("runs/*.json")}
     again = li2014.run_study(tiny.out_dir, **TINY)

@@ -259,6 +259,7 @@ def test_one_worker_gives_the_same_results(parallel, tmp_path):
     assert _columns(a, DETERMINISTIC) == _columns(b, DETERMINISTIC)
 
 
+@pytest.mark.slow  # a Dask LocalCluster starts in ~10 s on 2 shared cores (make test-slow, CI)
 def test_dask_local_cluster_gives_the_same_results(parallel, tmp_path):
     pytest.importorskip("distributed")
     dask = _sweep(tmp_path / "dask", workers=2, scheduler="local")
@@ -286,6 +287,7 @@ def test_resume_refuses_a_different_sweep(parallel):
     assert _snapshot(out / "runs") == before
 
 
+@pytest.mark.slow  # two sweeps with worker processes: ~15 s on 2 shared cores (make test-slow, CI)
 def test_failing_run_is_isolated_and_retried_on_resume(tmp_path, monkeypatch):
     out = tmp_path / "sweep"
     monkeypatch.setenv(FAIL_ENV, "c001_r00")
@@ -330,7 +332,10 @@ except KeyboardInterrupt:
 """
 
 
-@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+# SIGTERM takes the same path as SIGINT after the handler: ~20 s each, the second in make test-slow.
+@pytest.mark.parametrize(
+    "signum", [signal.SIGINT, pytest.param(signal.SIGTERM, marks=pytest.mark.slow)], ids=["SIGINT", "SIGTERM"]
+)
 def test_killed_sweep_resumes_without_loss_or_duplicates(tmp_path, signum):
     out = tmp_path / "sweep"
     grid = {"cable.angle_deg": [35, 37, 39], "wind.speed_mps": [2, 6]}

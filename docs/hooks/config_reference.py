@@ -20,9 +20,22 @@ import typing
 PAGE = "configuration.md"
 #: Pages named in mkdocs.yml's nav that other issues write (li2014 study: issue 33;
 #: reliability: issue 32). Until a file exists, a one-line stand-in is generated.
+#: A stand-in says where the subject is covered meanwhile (a published page never says
+#: "being written").
 PENDING = {
-    "li2014-study.md": ("Reproducing the source study", "issue 33"),
-    "reliability.md": ("Reliability and bad input", "issue 32"),
+    "li2014-study.md": (
+        "Reproducing the source study",
+        "`multilift study li2014` re-runs the source study's experiments per controller design and "
+        "writes report.md beside the published values: what it runs and writes is in "
+        "[The two designs](designs.md#reproducing-the-source-study-multilift-study-li2014) and "
+        "[Sweeps](sweeps.md#the-source-study-multilift-study-li2014).",
+    ),
+    "reliability.md": (
+        "Reliability and bad input",
+        "How bad input is refused (one line, exit 2, nothing written) is in "
+        "[Running](running.md#every-command) and the [Specification](SPEC.md#11-reliability-and-bad-input), "
+        "§ 11; an earlier run is never replaced silently ([Running](running.md#runs)).",
+    ),
 }
 _FIELD = re.compile(r"^\s+(\w+)\s*:\s*[^=]+(=.*)?$")
 
@@ -73,8 +86,21 @@ def _type_name(t: typing.Any) -> str:
 
 
 #: Unit by the key's suffix (the project's naming rule: a key ends in its unit).
-UNITS = (("_ns_per_m", "N·s/m"), ("_kgm2", "kg·m²"), ("_mps2", "m/s²"), ("_mps", "m/s"), ("_mpa", "MPa"), ("_mm", "mm"),
-         ("_kg", "kg"), ("_deg", "deg"), ("_rad_s", "rad/s"), ("_s", "s"), ("_m", "m"), ("_N", "N"), ("_hz", "Hz"))
+UNITS = (
+    ("_ns_per_m", "N·s/m"),
+    ("_kgm2", "kg·m²"),
+    ("_mps2", "m/s²"),
+    ("_mps", "m/s"),
+    ("_mpa", "MPa"),
+    ("_mm", "mm"),
+    ("_kg", "kg"),
+    ("_deg", "deg"),
+    ("_rad_s", "rad/s"),
+    ("_s", "s"),
+    ("_m", "m"),
+    ("_N", "N"),
+    ("_hz", "Hz"),
+)
 
 
 def unit(key: str) -> str:
@@ -113,7 +139,13 @@ def config_reference() -> str:
         lines += ["| key | type | default | unit | what |", "|---|---|---|---|---|"]
         for f in dataclasses.fields(cls):
             what = comments.get(f.name, "")
-            lines.append(f"| `{sec.name}.{f.name}` | {_type_name(sub[f.name])} | `{_cell(_default(f))}` | {unit(f.name)} | {_cell(what)} |")
+            cells = [
+                f"`{sec.name}.{f.name}`",
+                _type_name(sub[f.name]),
+                f"`{_cell(_default(f))}`",
+                unit(f.name),
+            ]
+            lines.append("| " + " | ".join([*cells, _cell(what)]) + " |")
         lines.append("")
     return "\n".join(lines) + "\n"
 
@@ -122,8 +154,8 @@ def on_files(files, config):  # noqa: ANN001 - MkDocs' hook signature
     from mkdocs.structure.files import File
 
     files.append(File.generated(config, PAGE, content=config_reference()))
-    for name, (title, issue) in PENDING.items():
+    for name, (title, where) in PENDING.items():
         if files.get_file_from_path(name) is None:
-            text = f"# {title}\n\nThis page is being written ({issue}).\n"
+            text = f"# {title}\n\n{where}\n"
             files.append(File.generated(config, name, content=text))
     return files

@@ -71,7 +71,9 @@ def scenario_overrides(overrides: Mapping[str, Any] | None, extra: Mapping[str, 
     return out
 
 
-def load_with_keywords(scenario: str | Path | Scenario, layer: str, overrides: Mapping[str, Any] | None, **kw: Any):
+def load_with_keywords(
+    scenario: str | Path | Scenario, layer: str, overrides: Mapping[str, Any] | None, **kw: Any
+):
     """`env.load`, a bad override named as the caller wrote it: ``(keyword sim__duration_s=-2)``
     for a keyword argument, ``(overrides sim.duration_s=-2)`` for the ``overrides`` mapping."""
     spelling = getattr(overrides, "spelling", {})

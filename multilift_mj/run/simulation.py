@@ -53,7 +53,12 @@ from multilift_mj.model import ModelIndex, build_spec, model_key, set_initial_st
 from multilift_mj.physics.hooks import ForceHook
 from multilift_mj.run import step as st
 from multilift_mj.run.assembly import allocator_settings, command_noise_std, equilibrium, make_aero, make_wind
-from multilift_mj.run.compiled import CompiledLoop, announce_compile, compile_expected, compiled_loop_supported
+from multilift_mj.run.compiled import (
+    CompiledLoop,
+    announce_compile,
+    compile_expected,
+    compiled_loop_supported,
+)
 from multilift_mj.run.faults import FaultRunner
 from multilift_mj.run.recorder import Recorder, RunResult
 from multilift_mj.run.step import ExitStatus, NormalBlocks, Observation
@@ -362,7 +367,8 @@ class Simulation:
         finally:
             if previous is not None:
                 signal.signal(signal.SIGINT, previous)
-        return rec.finish(status, time.perf_counter() - wall0 - self.compile_s, self.fallback_steps, self.qp_steps)
+        wall = time.perf_counter() - wall0 - self.compile_s  # the compile is not simulation
+        return rec.finish(status, wall, self.fallback_steps, self.qp_steps)
 
     def _loop(self, rec: Recorder, n_steps: int, progress) -> ExitStatus:
         self.fallback_steps = self.qp_steps = 0
