@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any, Sequence
 
 from multilift_mj import __version__, cli_support
-from multilift_mj.cli_support import RENDERS, analysis_report, fmt_factor, run_folder, sweep_folder
+from multilift_mj.cli_support import ANALYZE_JSON, analysis_report, fmt_factor, run_folder, sweep_folder
 from multilift_mj.config import ConfigError, load_scenario, parse_override
 from multilift_mj.data import SCENARIO_PATH_ENV
 
@@ -305,7 +305,7 @@ def cmd_wind(a: argparse.Namespace) -> int:
         raise UsageError(f"--duration = {a.duration} with --dt = {a.dt}: {a.duration / a.dt:.3g} samples, at most 1e7")
     if not 0 <= a.seed < 2**63:
         raise UsageError(f"--seed = {a.seed}: must be in [0, 2**63)")
-    out = _out_dir(Path(a.out) if a.out else RENDERS / "wind")
+    out = _out_dir(cli_support.result_folder(a, "wind", "wind.npz", "wind series"))
     path = wind_command(a.W20, a.altitude, a.airspeed, a.duration, a.dt, a.seed, out)
     print(f"wrote {path} and {path.parent / 'wind_psd.png'}")
     return 0
@@ -314,7 +314,7 @@ def cmd_wind(a: argparse.Namespace) -> int:
 def cmd_analyze(a: argparse.Namespace) -> int:
     from multilift_mj import studies as analysis
 
-    out = _out_dir(Path(a.out) if a.out else RENDERS / "analysis")
+    out = _out_dir(cli_support.result_folder(a, "analysis", ANALYZE_JSON[a.study], f"{a.study} study"))
     if a.study == "geometry":
         res = analysis.geometry_study(out)
     elif a.study == "controllability":
@@ -336,7 +336,7 @@ def cmd_analyze(a: argparse.Namespace) -> int:
 def cmd_validate(a: argparse.Namespace) -> int:
     from multilift_mj.validation import run_validation
 
-    out = _out_dir(Path(a.out) if a.out else RENDERS / "validation")
+    out = _out_dir(cli_support.result_folder(a, "validation", "report.json", "validation"))
     run_validation(out, quick=a.quick)
     print(f"wrote {out / 'report.json'}")
     return 0
@@ -495,17 +495,17 @@ def _register_tools(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--duration", type=float, default=600.0, help="s")
     p.add_argument("--dt", type=float, default=0.02, help="s")
     p.add_argument("--seed", type=int, default=0, help="random seed of the realisation")
-    p.add_argument("--out", help="folder (default ./renders/wind/)")
+    cli_support.add_out(p, "wind")
     p.set_defaults(func=cmd_wind)
 
     p = sub.add_parser("analyze", help="attachment geometry, cable-force controllability, moment realisation, the li2014 gain rule")
     p.add_argument("study", choices=["geometry", "controllability", "moment-response", "li2014-rule"], help="which study to run")
     p.add_argument("--scenario", default="transport_4heli", help="for moment-response and li2014-rule (default transport_4heli)")
-    p.add_argument("--out", help="folder (default ./renders/analysis/)")
+    cli_support.add_out(p, "analysis")
     p.set_defaults(func=cmd_analyze)
 
     p = sub.add_parser("validate", help="hand-written equations of motion vs MuJoCo")
-    p.add_argument("--out", help="folder (default ./renders/validation/)")
+    cli_support.add_out(p, "validation")
     p.add_argument("--quick", action="store_true", help="reduced check (as in the tests)")
     p.set_defaults(func=cmd_validate)
 

@@ -5,7 +5,8 @@
 * how a realtime factor is printed (`fmt_factor`) and a study's result summarised
   (`short_summary`: the full result is a JSON file in the study's folder);
 * `multilift compile` (`cmd_compile`: numba's cache built ahead of the first run);
-* the `--overwrite` options (`add_overwrite`) and a video's target (`video_target`).
+* the `--overwrite` options (`add_overwrite`, `add_out`), a video's target (`video_target`) and
+  a study's folder (`result_folder`).
 """
 
 from __future__ import annotations
@@ -66,6 +67,24 @@ def video_target(output: str | Path | None, run_dir: Path, overwrite: bool) -> P
     from multilift_mj import outdirs
 
     return outdirs.choose(Path(output or run_dir / "video.mp4"), outdirs.holds_video, overwrite, "video")
+
+
+def result_folder(a: argparse.Namespace, default: str, marker: str, what: str) -> Path:
+    """A study's folder (`wind`, `analyze`, `validate`): --out, else ./renders/<default>/; one
+    that holds an earlier result of the same kind (its `marker` file) gives way to NAME-2, …
+    unless --overwrite (`outdirs`)."""
+    from multilift_mj import outdirs
+
+    path = Path(a.out) if a.out else RENDERS / default
+    return outdirs.choose(path, lambda p: p.is_dir() and (p / marker).exists(), a.overwrite, what)
+
+
+def add_out(p: argparse.ArgumentParser, default: str) -> None:
+    """--out and --overwrite of a study command (`result_folder`)."""
+    p.add_argument(
+        "--out", help=f"folder (default ./renders/{default}/; NAME-2, … if it holds an earlier one)"
+    )
+    add_overwrite(p, "result in the folder", "NAME-2, NAME-3, …")
 
 
 def add_overwrite(p: argparse.ArgumentParser, what: str, default: str) -> None:

@@ -10,9 +10,10 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
-from multilift_mj import catalog, outdirs
+from multilift_mj import catalog, cli_support, outdirs
 from multilift_mj.cli import main
 from multilift_mj.cli_support import fmt_factor, short_summary, sweep_folder
 
@@ -192,6 +193,34 @@ def test_two_runs_of_an_edited_copy_both_stay_and_overwrite_replaces(capsys, tmp
     assert rc == 0 and "holds an earlier run" not in err
     again = json.loads(Path("renders/mine/summary.json").read_text())
     assert again["seed"] == 7 != first["seed"] and not Path("renders/mine-3").exists()
+
+
+def _gust(folder: str) -> np.ndarray:
+    with np.load(Path(folder) / "wind.npz") as z:
+        return z["u"].copy()
+
+
+def test_a_study_folder_of_an_earlier_result_gives_way(capsys, tmp_path, monkeypatch):
+    """`multilift wind` (as `analyze` and `validate`): a second realisation goes to
+    renders/wind-2, said on stderr; --overwrite replaces the first."""
+    monkeypatch.chdir(tmp_path)
+    wind = ["wind", "--duration", "20", "--dt", "0.1"]
+    assert _cli(capsys, *wind, "--seed", "1")[0] == 0
+    first = _gust("renders/wind")
+    rc, out, err = _cli(capsys, *wind, "--seed", "2")
+    assert rc == 0 and "renders/wind holds an earlier wind series; writing renders/wind-2" in err
+    assert np.array_equal(_gust("renders/wind"), first) and not np.array_equal(_gust("renders/wind-2"), first)
+    rc, out, err = _cli(capsys, *wind, "--seed", "2", "--overwrite")
+    assert rc == 0 and "earlier" not in err and not Path("renders/wind-3").exists()
+    assert np.array_equal(_gust("renders/wind"), _gust("renders/wind-2"))  # seed 2 now in both
+    a = argparse.Namespace(out=None, overwrite=False)
+    analysis = Path("renders/analysis")
+    analysis.mkdir(parents=True)
+    (analysis / "geometry_summary.json").write_text("{}")  # another study's file does not count
+    assert cli_support.result_folder(a, "analysis", "controllability_summary.json", "study") == analysis
+    assert cli_support.result_folder(a, "analysis", "geometry_summary.json", "study") == Path(
+        "renders/analysis-2"
+    )
 
 
 def test_default_sweep_folder_of_an_earlier_sweep_gives_way(tmp_path, monkeypatch, capsys):
