@@ -15,14 +15,13 @@ import sys
 from pathlib import Path
 from typing import Any, Sequence
 
-from multilift_mj import __version__, outputs
+from multilift_mj import __version__, cli_support, outputs
+from multilift_mj.cli_support import ANALYZE_JSON, analysis_report, fmt_factor, run_folder, sweep_folder
 from multilift_mj.config import ConfigError, load_scenario, parse_override
 from multilift_mj.data import SCENARIO_PATH_ENV
 from multilift_mj.run_folder import RunFolderError
 from multilift_mj.seeds import SeedError, check_optional_seed, check_seed
 
-#: Default output root: renders/ under the current directory (never the installation).
-RENDERS = Path("renders")
 #: Largest video frame side, px (MuJoCo's offscreen buffer; 8K).
 MAX_VIDEO_SIDE = 8192
 
@@ -187,7 +186,7 @@ def cmd_run(a: argparse.Namespace) -> int:
     check_optional_seed(a.seed, "--seed")
     from multilift_mj import storage as io
 
-    out = Path(a.out) if a.out else RENDERS / sc.scenario.name
+    out = run_folder(a.out, a.scenario, a.overwrite)
     io.check_run_dir(out)  # before the simulation, not after it
     outputs.refuse_inputs(out, outputs.scenario_inputs(a.scenario, sc), "--out", folder="replaced")
     from multilift_mj.run import run_scenario
@@ -207,7 +206,7 @@ def cmd_run(a: argparse.Namespace) -> int:
             f"tension {_fmt(s['min_tension_N'], '.0f')}..{_fmt(s['max_tension_N'], '.0f')} N, min separation {_fmt(s['min_separation_m'], '.1f')} m"
             f"{' (closer than control.min_separation_m)' if s.get('separation_violated') else ''}, "
             f"{'above load capacity on cables ' + str(s['capacity_exceeded_cables']) + ', ' if s.get('capacity_exceeded') else ''}"
-            f"{_fmt(s['realtime_factor'], '.0f')}x real time"
+            f"{fmt_factor(s['realtime_factor'])}x real time"
         )
         if not a.no_plots:
             from multilift_mj.plots import plot_run
@@ -265,7 +264,8 @@ def cmd_plot(a: argparse.Namespace) -> int:
     return 0
 
 
-def render_video(run_dir: Path, output=None, camera=None, fps: int = 30, size: str = "1280x720", speed=None) -> Path:
+def render_video(run_dir: Path, output=None, camera=None, fps: int = 30, size: str = "1280x720", speed=None,
+                 overwrite: bool = False) -> Path:
     from multilift_mj import render
 
     _number("fps", fps, 0, 1000, lo_open=True)
@@ -279,6 +279,8 @@ def render_video(run_dir: Path, output=None, camera=None, fps: int = 30, size: s
         wh = render.parse_size(size)
         if max(wh) > MAX_VIDEO_SIDE:
             raise ValueError(f"--size {size}: at most {MAX_VIDEO_SIDE} pixels a side")
+        _out_file(output)
+        output = cli_support.video_target(output, run_dir, overwrite)  # after every check
         return render.render_run(run_dir, output=output, camera=camera, fps=fps, size=wh, speed=speed)
     except (ValueError, FileNotFoundError) as e:
         raise UsageError(str(e)) from None
@@ -289,7 +291,7 @@ def render_video(run_dir: Path, output=None, camera=None, fps: int = 30, size: s
 def cmd_render(a: argparse.Namespace) -> int:
     run_dir = _run_dir(a.run_dir, "qpos")
     with _StopSignals():  # Ctrl-C: exit 130, the partial video is removed (storage.atomic_path)
-        out = render_video(run_dir, a.output, a.camera, a.fps, a.size, a.speed)
+        out = render_video(run_dir, a.output, a.camera, a.fps, a.size, a.speed, a.overwrite)
     print(f"wrote {out}")
     return 0
 
@@ -304,7 +306,7 @@ def cmd_wind(a: argparse.Namespace) -> int:
     if a.duration / a.dt > 1e7:
         raise UsageError(f"--duration = {a.duration} with --dt = {a.dt}: {a.duration / a.dt:.3g} samples, at most 1e7")
     check_seed(a.seed, "--seed")
-    out = _out_dir(Path(a.out) if a.out else RENDERS / "wind")
+    out = _out_dir(cli_support.result_folder(a, "wind", "wind.npz", "wind series"))
     path = wind_command(a.W20, a.altitude, a.airspeed, a.duration, a.dt, a.seed, out)
     print(f"wrote {path} and {path.parent / 'wind_psd.png'}")
     return 0
@@ -313,7 +315,7 @@ def cmd_wind(a: argparse.Namespace) -> int:
 def cmd_analyze(a: argparse.Namespace) -> int:
     from multilift_mj import studies as analysis
 
-    out = _out_dir(Path(a.out) if a.out else RENDERS / "analysis")
+    out = _out_dir(cli_support.result_folder(a, "analysis", ANALYZE_JSON[a.study], f"{a.study} study"))
     if a.study == "geometry":
         res = analysis.geometry_study(out)
     elif a.study == "controllability":
@@ -328,15 +330,14 @@ def cmd_analyze(a: argparse.Namespace) -> int:
 
         _scenario(a.scenario, None)  # bad name or file: one line, exit 2
         res = moment_response_study(out, a.scenario)
-    print(json.dumps(res, indent=2, default=str)[:4000])
-    print(f"wrote {out}")
+    print(analysis_report(a.study, out, res))
     return 0
 
 
 def cmd_validate(a: argparse.Namespace) -> int:
     from multilift_mj.validation import run_validation
 
-    out = _out_dir(Path(a.out) if a.out else RENDERS / "validation")
+    out = _out_dir(cli_support.result_folder(a, "validation", "report.json", "validation"))
     run_validation(out, quick=a.quick)
     print(f"wrote {out / 'report.json'}")
     return 0
@@ -359,7 +360,7 @@ def cmd_sweep(a: argparse.Namespace) -> int:
         scheduler=a.scheduler,
         resume=a.resume,
         overwrite=a.overwrite,
-        out_dir=Path(a.out) if a.out else None,
+        out_dir=sweep_folder(a),
     )
     print(f"{res.n_ok} ok, {res.n_failed} failed, {res.n_skipped} skipped in {res.wall_s:.0f} s; wrote {res.out_dir}")
     return 1 if res.n_failed else 0  # everything is written; scripts can still notice failures
@@ -422,6 +423,7 @@ RUN_DIR_HELP = "a run folder written by `multilift run`"
 EXAMPLES = {
     "run": "multilift run hover_mc_cable_angle --set sim.duration_s=5 --no-plots",
     "model": "multilift model transport_4heli -o transport_4heli.xml",
+    "compile": "multilift compile",
     "scenarios": "multilift scenarios show transport_4heli > my_transport.toml",
     "show": "multilift scenarios show hover_mc_cable_angle --set cable.angle_deg=35",
     "plot": "multilift plot renders/hover_mc_cable_angle",
@@ -488,6 +490,7 @@ def _register_tools(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--fps", type=int, default=30, help="video frames per second")
     p.add_argument("--size", default="1280x720", help="WxH, even numbers")
     p.add_argument("--speed", type=float, help="playback speed-up (default: ~60 s of video)")
+    cli_support.add_overwrite(p, "video", "video-2.mp4, …")
     p.set_defaults(func=cmd_render)
 
     p = sub.add_parser("wind", help="generate a Dryden turbulence realisation and its PSD check")
@@ -497,17 +500,17 @@ def _register_tools(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--duration", type=float, default=600.0, help="s")
     p.add_argument("--dt", type=float, default=0.02, help="s")
     p.add_argument("--seed", type=int, default=0, help="random seed of the realisation")
-    p.add_argument("--out", help="folder (default ./renders/wind/)")
+    cli_support.add_out(p, "wind")
     p.set_defaults(func=cmd_wind)
 
     p = sub.add_parser("analyze", help="attachment geometry, cable-force controllability, moment realisation, the li2014 gain rule")
     p.add_argument("study", choices=["geometry", "controllability", "moment-response", "li2014-rule"], help="which study to run")
     p.add_argument("--scenario", default="transport_4heli", help="for moment-response and li2014-rule (default transport_4heli)")
-    p.add_argument("--out", help="folder (default ./renders/analysis/)")
+    cli_support.add_out(p, "analysis")
     p.set_defaults(func=cmd_analyze)
 
     p = sub.add_parser("validate", help="hand-written equations of motion vs MuJoCo")
-    p.add_argument("--out", help="folder (default ./renders/validation/)")
+    cli_support.add_out(p, "validation")
     p.add_argument("--quick", action="store_true", help="reduced check (as in the tests)")
     p.set_defaults(func=cmd_validate)
 
@@ -568,12 +571,15 @@ def build_parser() -> argparse.ArgumentParser:
 
     r = sub.add_parser("run", help="run a scenario headless and write its run folder")
     r.add_argument("scenario", help=SCENARIO_HELP)
-    r.add_argument("--out", help="run folder (default ./renders/<scenario>/)")
+    r.add_argument("--out", help="run folder (default ./renders/<file name>/; NAME-2, … if it holds a run)")
     r.add_argument("--seed", type=int, help="override sim.seed")
     r.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario key (repeatable)")
     r.add_argument("--no-plots", action="store_true", help="skip the plots")
     r.add_argument("--video", action="store_true", help="render video.mp4 after the run")
+    cli_support.add_overwrite(r, "run in the folder", "NAME-2, NAME-3, …")
     r.set_defaults(func=cmd_run)
+
+    cli_support.register_compile(sub)
 
     m = sub.add_parser("model", help="write the scenario's MJCF")
     m.add_argument("scenario", help=SCENARIO_HELP)

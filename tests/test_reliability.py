@@ -301,7 +301,7 @@ def test_run_folder_with_foreign_files_is_refused(tmp_path):
 def test_cli_rerun_with_no_plots_drops_the_old_plots(capsys, tmp_path):
     out = tmp_path / "run"
     _old_run(out)
-    rc, err, _ = _cli(capsys, "run", SCENARIO, "--out", out, *SHORT)
+    rc, err, _ = _cli(capsys, "run", SCENARIO, "--out", out, "--overwrite", *SHORT)  # without it: out-2 (test_first_hour)
     assert rc == 0, err
     assert sorted(p.name for p in out.iterdir()) == ["model.xml", "summary.json", "timeseries.npz"]
     assert storage.load_summary(out)["scenario"] == SCENARIO
@@ -405,6 +405,7 @@ def test_second_sweep_on_one_folder_is_refused(tmp_path):
     assert len(plan.tasks) == 4
 
 
+@pytest.mark.slow  # three sweeps with worker processes: ~13 s on 2 shared cores (make test-slow, CI)
 def test_bad_records_are_set_aside_and_rerun(tmp_path, capfd):
     out = tmp_path / "sweep"
     grid = {"cable.angle_deg": [37], "wind.speed_mps": [2, 6, 10]}
