@@ -103,28 +103,11 @@ def _write_text_output(path: str, text: str) -> None:
         write_text(path, text)
 
 
-def _gl_problem() -> str | None:
-    """Why MuJoCo cannot load the GL backend MUJOCO_GL names (its library is missing), or None.
-
-    MuJoCo loads that backend when it is imported; without its library the import itself
-    fails deep inside PyOpenGL ("'NoneType' object has no attribute 'glGetError'")."""
-    gl = os.environ.get("MUJOCO_GL", "").strip().lower()
-    libs = {"osmesa": ("OSMesa", "libosmesa6", "egl"), "egl": ("EGL", "libegl1 libgl1-mesa-dri", "osmesa")}
-    if gl not in libs:
-        return None
-    import ctypes.util
-
-    lib, pkg, other = libs[gl]
-    if ctypes.util.find_library(lib) is not None:
-        return None
-    return f"MUJOCO_GL={gl}: lib{lib} is not installed, so MuJoCo cannot render; install it (apt-get install {pkg}), or set MUJOCO_GL={other}, or unset MUJOCO_GL"
-
-
 def _check_gl(a: argparse.Namespace) -> None:
     """Commands that render: the GL backend must work (said before any simulation runs).
     The others never render: a MUJOCO_GL whose library is missing is dropped for them."""
     renders = a.func is cmd_render or (a.func is cmd_run and a.video)
-    problem = _gl_problem()
+    problem = cli_support.gl_problem()
     if problem is not None and renders:
         raise UsageError(problem)
     if problem is not None and "mujoco" not in sys.modules:

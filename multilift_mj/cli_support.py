@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 from pathlib import Path
 from typing import Any
 
@@ -145,3 +146,20 @@ def short_summary(res: Any, prefix: str = "", depth: int = 0, limit: int = 12) -
     if depth == 0 and len(lines) > limit:
         lines = [*lines[:limit], f"  … {len(lines) - limit} more"]
     return lines
+
+
+def gl_problem() -> str | None:
+    """Why MuJoCo cannot load the GL backend MUJOCO_GL names (its library is missing), or None.
+
+    MuJoCo loads that backend when it is imported; without its library the import itself
+    fails deep inside PyOpenGL ("'NoneType' object has no attribute 'glGetError'")."""
+    gl = os.environ.get("MUJOCO_GL", "").strip().lower()
+    libs = {"osmesa": ("OSMesa", "libosmesa6", "egl"), "egl": ("EGL", "libegl1 libgl1-mesa-dri", "osmesa")}
+    if gl not in libs:
+        return None
+    import ctypes.util
+
+    lib, pkg, other = libs[gl]
+    if ctypes.util.find_library(lib) is not None:
+        return None
+    return f"MUJOCO_GL={gl}: lib{lib} is not installed, so MuJoCo cannot render; install it (apt-get install {pkg}), or set MUJOCO_GL={other}, or unset MUJOCO_GL"

@@ -90,11 +90,9 @@ class CableConfig:
     diameter_mm: float = 6.4
     #: Absent (nan) = SPEC §2.2 formula c = 2·1.2·sqrt(k·m/4).
     damping_ns_per_m: float = math.nan
-    #: The cable force angle α_i from the payload's −z axis (Li 2014, eq 5.23). Table A.3 labels
-    #: its "33 to 39" row "Cable Angle, α_g,i", the attachment angle; the text (Sec. 5.2.1: "the
-    #: cable angle is ranged from 33 degrees to 39 degrees … α_g,i is equal to 35 degrees") and
-    #: Table A.4 ("Cable Angle, α_g,i 37" with "cable force angle (α_i) is constrained at 37
-    #: degrees") make it α_i; α_g is fixed by the attachments (Table A.2: 35.0°). Read as α_i.
+    #: The cable force angle α_i from the payload's −z axis (Li 2014, eq 5.23). Table A.3 labels its "33 to 39" row
+    #: "α_g,i" (the attachment angle); Sec. 5.2.1 ("α_g,i is equal to 35 degrees") and Table A.4 ("cable force angle
+    #: (α_i) is constrained at 37 degrees") make it α_i; α_g is fixed by the attachments (Table A.2: 35.0°).
     angle_deg: float = 37.0
 
     def area_m2(self) -> float:
@@ -385,8 +383,7 @@ def _check_numbers(sc: Scenario) -> None:
                 absent_ok = isinstance(f.default, float) and math.isnan(f.default)
                 _check(math.isfinite(v) or (absent_ok and math.isnan(v)), w, key, v, "must be finite" + (" (or absent)" if absent_ok else ""))
             elif isinstance(v, int):
-                why = SEED_RULE if key == "sim.seed" else "out of range (64-bit integer)"  # the one seed rule
-                _check(-_INT_MAX <= v <= _INT_MAX, w, key, v, why)
+                _check(-_INT_MAX <= v <= _INT_MAX, w, key, v, SEED_RULE if key == "sim.seed" else "out of range (64-bit integer)")
             elif isinstance(v, tuple):
                 _check(all(math.isfinite(x) for x in v), w, key, list(v), "must be finite numbers")
 
@@ -547,7 +544,6 @@ def validate(sc: Scenario) -> None:
     for key, values in sw.grid.items():
         _check((key.count(".") == 1 or key.startswith("faults.")) and key.split(".")[0] in (*_SECTIONS, "faults") and key.split(".")[0] != "sweep", w, f"sweep.grid.{key}", values, "must name a scenario key like 'wind.speed_mps'")
         _check(isinstance(values, list) and len(values) > 0, w, f"sweep.grid.{key}", values, "must be a non-empty list")
-    # each grid value is checked when sweeping (`sweep.plan_sweep`), not in an unswept run
 
 
 def resolve_path(name: str | Path) -> Path:
@@ -567,8 +563,7 @@ def load_scenario(name: str | Path, overrides: dict[str, Any] | None = None) -> 
         raise ConfigError(f"{path}: invalid TOML: {e}") from None
     except (OSError, UnicodeDecodeError) as e:
         raise ConfigError(f"{path}: cannot read: {type(e).__name__}: {e}") from None
-    empty = settings_problem(raw)
-    if empty is not None:
+    if (empty := settings_problem(raw)) is not None:  # a file that sets nothing
         raise ConfigError(f"{path}: {empty}")
     sc = _build(raw, str(path))
     return apply_overrides(sc, overrides or {}) if overrides else sc

@@ -143,13 +143,13 @@ def test_scenario_listing_reloads_a_changed_file(monkeypatch, tmp_path):
     mine = tmp_path / "mine"
     mine.mkdir()
     f = mine / "tiny.toml"
-    f.write_text('[scenario]\nname = "tiny"\ndescription = "first"\n')
+    f.write_text('[scenario]\nname = "tiny"\ndescription = "first"\n[helicopters]\ncount = 4\n')
     monkeypatch.setenv("MULTILIFT_SCENARIO_PATH", str(mine))
     monkeypatch.setattr(
         catalog.data, "known_scenarios", lambda: {"tiny": f}
     )  # not the shipped ones (seconds)
     assert "first" in catalog.table()
-    f.write_text('[scenario]\nname = "tiny"\ndescription = "second, longer"\n')
+    f.write_text('[scenario]\nname = "tiny"\ndescription = "second, longer"\n[helicopters]\ncount = 4\n')
     assert "second, longer" in catalog.table()
     f.write_text("[helicopters]\ncount = 2\n")
     assert "(does not load:" in catalog.table()

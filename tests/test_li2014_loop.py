@@ -59,11 +59,18 @@ def test_design_is_validated():
         load_scenario("hover_mc_cable_angle", {"control.design": "li2015"})
 
 
-def test_rl_environment_refuses_li2014_clearly():
+def test_rl_environment_flies_li2014():
+    """The environments fly the li2014 design (once refused): its incremental inversion
+    is the bottom layer the agent's reference comes from (the bit-for-bit reproduction of
+    `multilift run` at every layer: tests/test_one_step.py)."""
     from multilift_mj import env
 
-    with pytest.raises(ValueError, match="anchored"):
-        env.load("hover_mc_cable_angle", overrides={"control.design": "li2014"})
+    e = env.load("hover_mc_cable_angle", "helicopter_commands", {"control.design": "li2014", "sim.duration_s": 0.2})
+    ts, policy = e.reset(), env.project_policy(e)
+    assert e.task.simulation.li2014 and len(e.task.bottom_layer_inputs) == 10  # + filtered commands, accelerations
+    while not ts.last():
+        ts = e.step(policy(ts))
+    assert e.task.exit_status.name == "COMPLETED"
 
 
 # --------------------------------------------------------------------------------------

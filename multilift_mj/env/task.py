@@ -451,12 +451,16 @@ class MultiliftTask(control.Task):
         values.update(heli_pos=heli_pos, heli_vel=heli_vel, heli_air_vel=heli_vel - heli_wind, cable_tension=tension,
                       cable_direction=direction, wind=wind, **refs)  # fmt: skip
         out: collections.OrderedDict[str, np.ndarray] = collections.OrderedDict()
+        total = 0.0
         for name, shape in self._shapes.items():
             v = values.get(name)
             a = np.zeros(shape) if v is None else np.array(v, dtype=np.float64).reshape(shape)
-            if not math.isfinite(float(a.sum())):
-                a = np.nan_to_num(a, nan=0.0, posinf=0.0, neginf=0.0)
+            total += a.sum()
             out[name] = a
+        if not math.isfinite(total):  # one check for the whole step (a sum of finite numbers may overflow: then each)
+            for name, a in out.items():
+                if not math.isfinite(float(a.sum())):
+                    out[name] = np.nan_to_num(a, nan=0.0, posinf=0.0, neginf=0.0)
         return out
 
     def _checked_action(self, action: Any) -> np.ndarray:

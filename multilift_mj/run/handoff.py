@@ -234,3 +234,28 @@ class SteppedLoop(_Driver):
             self._rebuild = False
             self.parts = loop_parts(self.sim, rec)
         return code
+
+
+def warm_up(sim: "Simulation", n_steps: int) -> None:
+    """Compile (or load from the disk cache) every part of the stepped step on a fresh
+    `sim` (its state is spent): step 0 in Python, then steps through each part
+    (`multilift compile` runs it, so that an environment's first episode does not compile)."""
+    from multilift_mj.run.recorder import Recorder
+
+    rec = Recorder(sim, n_steps)
+    sim.wind.reset(sim.init.payload_pos, np.zeros(3))
+    sim.python_step(rec, 0, n_steps, None)
+    stepper = SteppedLoop(sim, rec, 1)
+    for parts in ("lower", "each", "finish"):
+        if stepper.begin() is not st.ExitStatus.COMPLETED:
+            return
+        if parts == "finish":
+            stepper.finish(None)
+            continue
+        stepper.allocate()
+        if parts == "lower":
+            stepper._kernel(held_lower)
+        else:
+            stepper.formation()
+            stepper.bottom()
+            stepper.physics()

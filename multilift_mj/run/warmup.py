@@ -4,7 +4,8 @@ numba compiles the compiled loop (`run.compiled`) and the kernels it calls the f
 time a run needs them, once per installation and source version (the cache is keyed on
 a hash of every source file, `multilift_mj.jit`). A 0.2 s hover of the shipped
 cable-angle scenario triggers exactly that compile; every scenario shares its types, so
-later runs of any scenario load it from the disk cache.
+later runs of any scenario load it from the disk cache. The environments' stepped step
+(`run.handoff`: the same kernels, cut at the layer boundaries) is compiled beside it.
 """
 
 from __future__ import annotations
@@ -39,4 +40,8 @@ def warm_up() -> WarmUp:
     sim = Simulation(sc)
     cold = sim.uses_compiled_loop() and compile_expected()
     sim.run()
+    if sim.uses_compiled_loop():  # the environments' stepped step (run.handoff), same kernels
+        from multilift_mj.run.handoff import warm_up as warm_up_stepped
+
+        warm_up_stepped(Simulation(sc), int(round(WARMUP_DURATION_S / sc.sim.control_dt_s)))
     return WarmUp(time.perf_counter() - t0, cold, jit.CACHE_DIR, jit.AVAILABLE and sim.uses_compiled_loop())

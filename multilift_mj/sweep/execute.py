@@ -4,10 +4,9 @@ Who writes what: workers only compute (`run_one` returns the record); the parent
 process writes each run file atomically (temp + os.replace) as its result arrives.
 Each task carries its resolved scenario (a plain dict, and a custom aero table's
 text), not a path, so workers need no shared filesystem and no scenario files — a
-Dask cluster only needs the package with its ``dask`` extra on every worker
-(``pip install 'multilift_mj-VERSION-py3-none-any.whl[dask]'``). results.csv, tables.md and the heat maps
-are rebuilt from the run files at the end of every invocation (also after Ctrl-C),
-so a killed sweep loses no recorded run and a resumed one duplicates none.
+Dask cluster only needs the package and its ``dask`` extra on each worker (``pip install 'multilift_mj-VERSION-py3-none-any.whl[dask]'``).
+results.csv, tables.md and the heat maps are rebuilt from the run files at the end of every invocation (also after Ctrl-C), so a
+killed sweep loses no recorded run and a resumed one duplicates none.
 
 Executors: local processes (`concurrent.futures.ProcessPoolExecutor`, 'spawn'
 start method, one BLAS/OpenMP thread per worker) by default; Dask distributed
@@ -217,8 +216,7 @@ class _DaskBackend:
             import distributed
         except ImportError:
             raise ConfigError(
-                f"--scheduler {scheduler}: Dask distributed is not installed "
-                "(pip install 'dask[distributed]', or the package with its dask extra)"
+                f"--scheduler {scheduler}: Dask distributed is not installed (pip install 'dask[distributed]', or the package's dask extra)"
             ) from None
         self.cluster = None
         if scheduler == "local":
