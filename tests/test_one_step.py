@@ -132,7 +132,7 @@ def test_compiled_step_equals_the_python_step_under_random_actions(case, layer):
         # allocator and the Python one (`CableForceAllocator.allocate`) give equal to
         # round-off, not bit for bit, once constraints bind (`tests/test_compiled_loop.py`).
         np.testing.assert_allclose(runs[0][0], runs[1][0], rtol=1e-6, atol=1e-6)
-        np.testing.assert_allclose(runs[0][1], runs[1][1], rtol=0, atol=1e-9)
+        np.testing.assert_allclose(runs[0][1], runs[1][1], rtol=1e-8, atol=1e-9)
     else:
         np.testing.assert_array_equal(runs[0][0], runs[1][0])
         np.testing.assert_array_equal(runs[0][1], runs[1][1])

@@ -2,7 +2,7 @@
 
 `run.compiled` runs stretches of control steps in one kernel call. An environment needs
 the step cut at a layer boundary, Python (the agent) acting between its parts
-(`compiled.begin_step`, `middle_step`, `formation_step`, `bottom_step`, `physics_step`). Calling a kernel costs the unboxing of
+(`run.step_parts`: `begin_step`, `middle_step`, `formation_step`, `bottom_step`, `physics_step`). Calling a kernel costs the unboxing of
 its arguments, and the loop's parts (`compiled.LoopParts`: every component's state,
 ~150 arrays) cost ~0.1-0.2 ms to unbox, several times the step itself. So the parts
 are put once into a numba StructRef (`Holder`, a pointer to the same arrays: nothing is
@@ -18,7 +18,8 @@ import numpy as np
 
 from multilift_mj.jit import AVAILABLE, njit
 from multilift_mj.run import step as st
-from multilift_mj.run.compiled import (
+from multilift_mj.run.compiled import _Driver, loop_parts
+from multilift_mj.run.step_parts import (
     CODE_ALLOCATED,
     CODE_CHUNK,
     CODE_FAILED,
@@ -29,12 +30,10 @@ from multilift_mj.run.compiled import (
     I_STATUS,
     I_STEP,
     NO_EVENT,
-    _Driver,
     begin_step,
     bottom_step,
     end_step,
     formation_step,
-    loop_parts,
     lower_step,
     middle_step,
     physics_step,
