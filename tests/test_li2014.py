@@ -486,7 +486,8 @@ def test_cone_allocation_is_the_global_optimum_of_random_cases() -> None:
         F_bf, _ = _brute_force(g, w, alpha, s.tension_min_N, s.tension_max_N, alloc.cone_settings.azimuth_weight, b0, starts=64, seed=2)
         assert np.allclose(r.forces_body, F_bf, rtol=0, atol=1e-4 * mg)
         _, cost0 = _brute_force(g, w, alpha, s.tension_min_N, s.tension_max_N, 0.0, b0, starts=64, seed=3)
-        assert -1e-9 < (r.tensions @ r.tensions - cost0) / cost0 < 1e-6
+        wt = np.cos(alpha) / np.cos(alpha).max()  # the cost's equal-tension weights (per-cable angles)
+        assert -1e-9 < (wt @ r.tensions**2 - cost0) / cost0 < 1e-6
 
 
 def test_cone_warm_call_with_an_unchanged_wrench_takes_one_iteration() -> None:
