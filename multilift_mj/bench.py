@@ -27,8 +27,8 @@ transport_4heli flown by the `li2014` design, beside `realtime_factor` (anchored
 Scenario features (`feature_bench`): `estimation_realtime_factor` is transport_4heli
 with `estimation.mode = "payload_ins"` (the error-state filter on the payload's GNSS/IMU,
 a stage of the compiled step), `ground_realtime_factor` the first 120 s (30 s with --quick:
-hook-up, take-up and lift-off) of transport_4heli_ground (contact and ground phases; the
-Python loop for now), each beside `realtime_factor`.
+hook-up, take-up and lift-off) of transport_4heli_ground (contact and ground phases, in
+the compiled step), each beside `realtime_factor`.
 """
 
 from __future__ import annotations

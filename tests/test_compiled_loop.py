@@ -240,5 +240,5 @@ def test_time_is_read_through_mujoco_api():
     parts = fl.MjState(np.uint64(sim.model._address), np.uint64(sim.data._address), buf := np.zeros(1), np.uint64(buf.ctypes.data),
                        sim.data.qpos, sim.data.qvel, sim.data.ctrl, sim.data.warning.number, 0, 0, sim.heli_q, sim.heli_v,
                        sim.heli_q, sim.heli_v[:, 0].copy(), 1, 0.02, sim.data.act, sim.data.qacc, sim.rotor_q,
-                       sim.thrust_actadr)  # fmt: skip
+                       sim.thrust_actadr, sim.data.sensordata, -1)  # fmt: skip
     assert fl._mj_time(parts) == 12.345678901234567

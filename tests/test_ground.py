@@ -14,7 +14,7 @@ from multilift_mj import names
 from multilift_mj.config import ConfigError, Scenario, load_scenario, sc_to_raw
 from multilift_mj.constants import CABLE_TENSION_MAX_N, GRAVITY
 from multilift_mj.control import ground_phases as gp
-from multilift_mj.physics.contact import CONTACT_GEOM, normal_force
+from multilift_mj.physics.contact import CONTACT_GEOM, contact_force, normal_force
 from multilift_mj.run.simulation import Simulation
 
 QUIET = {"noise.enabled": False, "wind.turbulence": False}
@@ -77,9 +77,48 @@ def test_ground_model_collides_only_the_container_with_the_plane():
     assert colliding == {plane, box}
     assert m.geom_friction[box, 0] == sim.sc.ground.friction
     assert m.geom_solref[box, 0] == 2 * sim.sc.sim.physics_dt_s  # the stiffest MuJoCo allows
-    assert not sim.uses_compiled_loop()  # the ground phases run in the Python loop (not yet compiled)
-    with pytest.raises(RuntimeError, match="ground"):
-        Simulation(sim.sc, loop="compiled").uses_compiled_loop()
+    assert Simulation(sim.sc).uses_compiled_loop()  # the compiled step carries the ground phases
+
+
+def test_touch_sensor_reads_the_contact_rows_normal_force():
+    """The ground phases' contact force (MuJoCo's touch sensor, which the compiled step
+    reads) equals the sum over the contacts' constraint rows, to round-off, from resting
+    on the ground through lift-off (helicopters rising from taut cables at 90 % of the share)."""
+    sim = _sim(QUIET)
+    st = sim.ground.state
+    st.fstate[gp.F_E], st.fstate[gp.F_S] = 0.0, 0.9
+    b = {k: np.zeros((sim.n, 3)) for k in "fpvar"}
+    gp.phase_references(st, sim.g, np.eye(3), b["f"], b["p"], b["v"], b["a"], b["r"])
+    rows = [(c, contact_force(sim.data, sim.model)) for _, c, _ in
+            _hold_helicopters(sim, b["p"] * np.array([1.0, -1.0, -1.0]), 800, rise_mps=0.05)]  # fmt: skip
+    rows = np.array(rows)
+    assert rows[:, 0].max() > 0.1 * sim.ground.weight and rows[-1, 0] == 0.0  # resting, then lifted off
+    np.testing.assert_allclose(rows[:, 1], rows[:, 0], rtol=1e-9, atol=1e-6)
+
+
+SHORT_MISSION = {"trajectory.altitude_m": 20.0, "trajectory.distance_north_m": 100.0, "trajectory.final_yaw_deg": 0.0,
+                 "trajectory.hold_s": 5.0, "sim.duration_s": 190.0}  # fmt: skip
+
+
+BREAK_IN_TAKE_UP = {"faults": [{"t_s": 15.0, "kind": "cable_break", "cable": 1}]}
+
+
+@pytest.mark.parametrize("over", [{}, {"control.design": "li2014"}, BREAK_IN_TAKE_UP], ids=["anchored", "li2014", "break"])
+def test_both_loops_fly_a_ground_mission_bit_for_bit(over):
+    """A whole mission from the ground and back (hook-up … release, 100 m at 20 m) in the
+    compiled step and in the Python loop: every time series and the summary's ground block
+    equal bit for bit (a cable break in take-up aborts the lift in both)."""
+    sc = load_scenario("transport_4heli_ground", {**SHORT_MISSION, **over})
+    a, b = Simulation(sc, loop="compiled").run(), Simulation(sc, loop="python").run()
+    for k in a.timeseries:
+        np.testing.assert_array_equal(a.timeseries[k], b.timeseries[k], err_msg=k)
+    assert a.summary["ground"] == b.summary["ground"]
+    g = a.summary["ground"]
+    assert g["final_phase"] == "release"
+    if over is BREAK_IN_TAKE_UP:
+        assert g["faults"]["detections"][0]["phase"] == "take_up"
+    else:
+        assert math.isfinite(g["lift_off_time_s"]) and math.isfinite(g["touchdown_time_s"])
 
 
 def test_ground_section_is_checked():

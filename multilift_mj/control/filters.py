@@ -43,19 +43,26 @@ class DerivativeState(NamedTuple):
     a: float
     dt: float
     angle: np.ndarray
+    started: np.ndarray  # (1,) bool: `prev` holds the first value
 
 
 @njit
 def update_state(x, st):
-    """`_update` on a DerivativeState (rates stay zero when `st.on` is False)."""
-    if st.on:
+    """`_update` on a DerivativeState (rates stay zero when `st.on` is False); the first
+    value only starts it (rates zero), whichever loop gives it."""
+    if not st.on:
+        return
+    if st.started[0]:
         _update(x, st.prev, st.rate, st.acc, st.a, st.dt, st.angle)
+    else:
+        st.prev[:, :] = x
+        st.started[0] = True
 
 
 def disabled_state(shape: tuple[int, int]) -> DerivativeState:
     """The DerivativeState of a derivative that is switched off: rates are zero."""
     z = np.zeros(shape)
-    return DerivativeState(False, z, z, z, 1.0, 1.0, np.zeros(shape[1], dtype=np.bool_))
+    return DerivativeState(False, z, z, z, 1.0, 1.0, np.zeros(shape[1], dtype=np.bool_), np.zeros(1, dtype=np.bool_))
 
 
 class FilteredDerivative:
@@ -66,19 +73,16 @@ class FilteredDerivative:
         self.a = 1.0 - math.exp(-dt / tau_s) if tau_s > 0 else 1.0
         self.angle = np.zeros(shape[1], dtype=np.bool_)
         self.angle[list(angle_columns)] = True
-        self.prev: np.ndarray | None = None
+        self.prev = np.zeros(shape)
         self.rate = np.zeros(shape)
         self.acc = np.zeros(shape)
+        #: (1,) bool: started (`prev` holds the first value).
+        self.started = np.zeros(1, dtype=np.bool_)
 
     def kernel_state(self) -> DerivativeState:
-        """The arrays the compiled loop updates in place (after the first call)."""
-        if self.prev is None:
-            raise RuntimeError("FilteredDerivative.kernel_state: call it once first (it starts on the first value)")
-        return DerivativeState(True, self.prev, self.rate, self.acc, float(self.a), self.dt, self.angle)
+        """The arrays the compiled loop updates in place (`update_state`)."""
+        return DerivativeState(True, self.prev, self.rate, self.acc, float(self.a), self.dt, self.angle, self.started)
 
     def __call__(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        if self.prev is None:
-            self.prev = np.array(x, dtype=float)
-        else:
-            _update(np.ascontiguousarray(x, dtype=float), self.prev, self.rate, self.acc, self.a, self.dt, self.angle)
+        update_state(np.ascontiguousarray(x, dtype=float), self.kernel_state())
         return self.rate, self.acc

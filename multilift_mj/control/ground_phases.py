@@ -26,6 +26,12 @@ State: `PhaseState` (NamedTuple of arrays, `phase_state`), updated in place by
 `phase_update` once per control step; `ground_sample_into` is the desired payload state
 (the transport profile shifted to after take-up, the descent and creep appended, frozen
 at touchdown).
+
+`GroundKernel` is what one control step of the ground phases reads and writes: both loops
+call `ground_control` after the stability check (the phase, its log, the trajectory frozen
+at touchdown, the anchor settled flat), `phase_references` in a force-driven phase,
+`ground_track` at every hook evaluation and `set_contact` after the physics, so the
+Python loop and the compiled step fly the same numbers.
 """
 
 from __future__ import annotations
@@ -36,7 +42,11 @@ from typing import NamedTuple
 import numpy as np
 
 from multilift_mj.control.trajectory import KIND_TRANSPORT, _move_sample, sample_into
+from multilift_mj.frames import euler_to_dcm_one
 from multilift_mj.jit import njit
+
+#: `Trajectory.kind` of a ground mission (`ground_sample_into`; not a `sample_into` kind).
+KIND_GROUND = 2
 
 PHASES = ("hook_up", "take_up", "lift_off", "profile", "descent", "touchdown", "unload", "release")
 HOOK_UP, TAKE_UP, LIFT_OFF, PROFILE, DESCENT, TOUCHDOWN, UNLOAD, RELEASE = range(len(PHASES))
@@ -62,6 +72,24 @@ class PhaseState(NamedTuple):
     params: np.ndarray
     share_body: np.ndarray
     share_norm: np.ndarray
+
+
+class GroundKernel(NamedTuple):
+    """One run's ground phases as the control step reads and writes them (module docstring).
+
+    gparams: the mission trajectory's own (`ground_sample_into`; index 9 the freeze time);
+    phase_log (S,) int64 and contact_log (S,) N: per control step; peak, low (phases, N):
+    per phase and cable, the hook evaluations' highest and lowest tension; rest (13,): the
+    ground plane's up normal (NED, 3), the container's half height, and the tilt (3, 3,
+    row-major) of a container resting on it (`settle_anchor`)."""
+
+    ps: PhaseState
+    gparams: np.ndarray
+    phase_log: np.ndarray
+    contact_log: np.ndarray
+    peak: np.ndarray
+    low: np.ndarray
+    rest: np.ndarray
 
 
 def phase_state(params: np.ndarray, share_body: np.ndarray, anchor: np.ndarray, contact_n: float) -> PhaseState:
@@ -169,6 +197,68 @@ def phase_references(ps: PhaseState, attachments, R, forces_body, ref_p, ref_v, 
             for m in range(3):
                 ref_p[i, j] += R[j, m] * r_cg[i, m]
                 ref_v[i, j] += R[j, m] * ps.share_body[i, m] * inv * rate
+
+
+@njit
+def settle_anchor(gk: GroundKernel, north: float, east: float, yaw: float) -> None:
+    """The anchor at the resting pose on the plane at (north, east), heading yaw (rad)."""
+    f, r = gk.ps.fstate, gk.rest
+    down = -(r[0] * north + r[1] * east) / r[2]  # the plane n·p = 0
+    f[F_ANCHOR] = north + r[3] * r[0]
+    f[F_ANCHOR + 1] = east + r[3] * r[1]
+    f[F_ANCHOR + 2] = down + r[3] * r[2]
+    R_yaw = euler_to_dcm_one(np.array([0.0, 0.0, yaw]))
+    M = np.zeros((3, 3))
+    for i in range(3):
+        for j in range(3):
+            for k in range(3):
+                M[i, j] += r[4 + 3 * i + k] * R_yaw[k, j]
+    f[F_ANCHOR + 3] = math.atan2(M[2, 1], M[2, 2])
+    f[F_ANCHOR + 4] = -math.asin(min(1.0, max(-1.0, M[2, 0])))
+    f[F_ANCHOR + 5] = math.atan2(M[1, 0], M[0, 0])
+
+
+@njit
+def ground_control(gk: GroundKernel, t: float, dt: float, tension: np.ndarray, pos: np.ndarray, vel: np.ndarray,
+                   euler: np.ndarray, trim_on: np.ndarray) -> int:
+    """The ground phases' part of a control step, after the stability check: the phase
+    advanced (`phase_update`) and logged; at the start of unload the mission's reference
+    frozen, and a fault's attitude trim (trim_on[0]) dropped with the anchor settled flat
+    under the container (a container set down in a trim tips flat on the ground: an anchor
+    at the tilted pose would stretch the cables on the side that goes down). Returns the phase."""
+    before = gk.ps.phase[0]
+    ph = phase_update(gk.ps, t, tension, pos, vel, euler)
+    step = int(round(t / dt))
+    if 0 <= step < gk.phase_log.shape[0]:
+        gk.phase_log[step] = ph
+        gk.contact_log[step] = gk.ps.fstate[F_CONTACT]
+    if ph == UNLOAD and before != UNLOAD:
+        gk.gparams[9] = t  # `GroundTrajectory.freeze`
+        if trim_on[0]:
+            settle_anchor(gk, pos[0], pos[1], euler[2])
+            trim_on[0] = False
+    return ph
+
+
+@njit
+def ground_track(gk: GroundKernel, tension: np.ndarray, active: np.ndarray) -> None:
+    """The current phase's per-cable tension peak and minimum (a cable a fault took, not
+    `active`, is not a slack one)."""
+    ph = gk.ps.phase[0]
+    for i in range(tension.shape[0]):
+        gk.peak[ph, i] = max(gk.peak[ph, i], tension[i])
+        if active[i]:
+            gk.low[ph, i] = min(gk.low[ph, i], tension[i])
+
+
+@njit
+def ground_references(gk: GroundKernel, attachments: np.ndarray, R: np.ndarray, forces_body: np.ndarray):
+    """A force-driven phase's cable forces (into forces_body) and helicopter references
+    (p, v, a) from the anchor pose R (`phase_references`)."""
+    n = attachments.shape[0]
+    ref_p, ref_v, ref_a, r_cg = np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3))
+    phase_references(gk.ps, attachments, R, forces_body, ref_p, ref_v, ref_a, r_cg)
+    return ref_p, ref_v, ref_a
 
 
 @njit

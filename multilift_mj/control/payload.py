@@ -106,11 +106,18 @@ class PidState(NamedTuple):
     int_p: np.ndarray
     int_a: np.ndarray
     hold: np.ndarray  # (1,) bool: integrators frozen
+    started: np.ndarray  # (1,) bool: the rate filters have their first value
 
 
 @njit
 def pid_update(ps, p_d, v_d, a_d, eta_d, etad_d, etadd_d, p, v, eta, w, R, alpha):
-    """`_pid_step` on a PidState (the filter coefficient `alpha`: 0 on the first step)."""
+    """`_pid_step` on a PidState, the rate filters' coefficient `alpha`; the first update
+    starts the filters on the measured rates (coefficient 0), whichever loop runs it."""
+    if not ps.started[0]:
+        ps.vel_f[:] = v
+        ps.omega_f[:] = w
+        ps.started[0] = True
+        alpha = 0.0
     return _pid_step(p_d, v_d, a_d, eta_d, etad_d, etadd_d, p, v, eta, w, R, ps.vel_f, ps.omega_f, ps.int_p, ps.int_a,
                      alpha, ps.dt, not ps.hold[0], ps.m, ps.J, ps.kp_p, ps.kd_p, ps.ki_p, ps.kp_a, ps.kd_a, ps.ki_a,
                      ps.lim_p, ps.lim_a)  # fmt: skip
@@ -145,8 +152,9 @@ class PayloadController:
     def reset(self) -> None:
         self.int_p = np.zeros(3)
         self.int_a = np.zeros(3)
-        self.vel_f: np.ndarray | None = None
-        self.omega_f: np.ndarray | None = None
+        self.vel_f = np.zeros(3)  # the rate filters (`pid_update` starts them on the first update)
+        self.omega_f = np.zeros(3)
+        self.started = np.zeros(1, dtype=np.bool_)
 
     def preload(self, force_ned: np.ndarray, moment_body: np.ndarray) -> None:
         """Start the integrators holding a known constant disturbance (equilibrium start)."""
@@ -158,11 +166,7 @@ class PayloadController:
         expressed in for allocation: the measured attitude by default, the desired
         one when the helicopter formation is built around the desired pose (the
         allocated body-frame forces must be rotated back with the same matrix)."""
-        if self.vel_f is None:
-            self.vel_f, self.omega_f = st.vel.copy(), st.omega.copy()
-            a = 0.0
-        else:
-            a = self.rate_alpha
+        a = self.rate_alpha
         R = st.R if R_frame is None else R_frame
         force, moment, wrench, acc, wdot = pid_update(
             self.kernel_state(), des.pos, des.vel, des.acc, des.euler, des.euler_rate, des.euler_acc,
@@ -171,9 +175,7 @@ class PayloadController:
         return PayloadCommand(force, moment, wrench, acc, wdot)
 
     def kernel_state(self) -> PidState:
-        """Gains and the state arrays (shared, updated in place) — after the first update."""
-        if self.vel_f is None:
-            raise RuntimeError("PayloadController.kernel_state: the rate filters start on the first update")
+        """Gains and the state arrays (shared, updated in place)."""
         return PidState(self.m, self.J, self.kp_p, self.kd_p, self.ki_p, self.kp_a, self.kd_a, self.ki_a, self.lim_p,
                         self.lim_a, float(self.rate_alpha), self.dt, self.vel_f, self.omega_f, self.int_p, self.int_a,
-                        self.hold)  # fmt: skip
+                        self.hold, self.started)  # fmt: skip

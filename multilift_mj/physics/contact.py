@@ -8,9 +8,12 @@ conaffinity 0; every other geom stays 0/0). The parameters and their sources are
 `multilift_mj.ground`. Without `[ground]` nothing here runs: the contact-free model of
 every other scenario is unchanged.
 
-`contact_normal_force` sums the normal force of the contact rows of MjData's constraint
+The ground phases read the contact normal force from MuJoCo's touch sensor on a zone
+around the container (`contact_force`: a number in ``d.sensordata``, which the compiled
+step reads too; the constraint arrays move in MuJoCo's arena from step to step).
+`contact_normal_force` sums it independently from the contact rows of MjData's constraint
 arrays (pyramidal cones: a contact's normal force is the sum of its pyramid-edge forces;
-elliptic: its first row), so the compiled step can read it with plain arrays.
+elliptic: its first row): the tests hold the two to round-off.
 """
 
 from __future__ import annotations
@@ -26,6 +29,8 @@ from multilift_mj.jit import njit
 
 #: The physical plane's geom name, and its half size (a plane of size 0 is infinite).
 CONTACT_GEOM = "ground_contact"
+#: The touch sensor's zone (a site on the container) and the sensor: the contact normal force.
+TOUCH_SITE, TOUCH_SENSOR = "ground_touch_zone", "ground_touch"
 #: mjtConstraint codes (mujoco/mjmodel.h).
 CNSTR_CONTACT_PYRAMIDAL = int(mujoco.mjtConstraint.mjCNSTR_CONTACT_PYRAMIDAL)
 CNSTR_CONTACT_ELLIPTIC = int(mujoco.mjtConstraint.mjCNSTR_CONTACT_ELLIPTIC)
@@ -54,6 +59,13 @@ def add_ground(spec: mujoco.MjSpec, sc) -> None:
     plane.group, plane.rgba = 3, [0.3, 0.3, 0.3, 0.0]  # invisible: the scene draws the ground
     box = spec.geom(names.PAYLOAD_GEOM)
     box.contype, box.conaffinity = 1, 0
+    # MuJoCo's touch sensor on a box zone around the container (1.5× its half sizes): every
+    # container-ground contact point lies inside it, so it reads their total normal force.
+    zone = spec.body(names.PAYLOAD_BODY).add_site(name=TOUCH_SITE, type=mujoco.mjtGeom.mjGEOM_BOX,
+                                                 size=[1.5 * float(x) for x in box.size], group=5)
+    zone.rgba = [0.0, 0.0, 0.0, 0.0]
+    spec.add_sensor(name=TOUCH_SENSOR, type=mujoco.mjtSensor.mjSENS_TOUCH, objtype=mujoco.mjtObj.mjOBJ_SITE,
+                    objname=TOUCH_SITE)
     for geom in (plane, box):
         geom.condim = 3
         geom.friction = [g.friction, 0.0, 0.0]
@@ -77,6 +89,17 @@ def contact_normal_force(efc_type: np.ndarray, efc_force: np.ndarray, contact_ef
             for j in range(4):
                 total += efc_force[adr + j]
     return total
+
+
+def touch_address(m: mujoco.MjModel) -> int:
+    """Index in ``d.sensordata`` of the ground touch sensor (−1: no ground in this model)."""
+    sid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, TOUCH_SENSOR)
+    return int(m.sensor_adr[sid]) if sid >= 0 else -1
+
+
+def contact_force(d: mujoco.MjData, m: mujoco.MjModel) -> float:
+    """The container's contact normal force, N, by the touch sensor (after mj_step / mj_forward)."""
+    return float(d.sensordata[touch_address(m)])
 
 
 def normal_force(d: mujoco.MjData) -> float:

@@ -38,11 +38,13 @@ from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
+from multilift_mj.control import ground_phases as gp
 from multilift_mj.control.cone import ConeAllocator
 from multilift_mj.control.payload import PayloadCommand, PayloadState
 from multilift_mj.control.trajectory import DesiredState
 from multilift_mj.jit import njit
 from multilift_mj.physics import native
+from multilift_mj.physics.contact import touch_address
 from multilift_mj.physics.native import mj_getState, mj_step1
 from multilift_mj.run import step as st
 from multilift_mj.run.step_parts import (  # noqa: F401 - the step's parts, re-exported
@@ -102,6 +104,8 @@ class MjState(NamedTuple):
     qacc: np.ndarray
     rotor_q: np.ndarray
     thrust_actadr: np.ndarray
+    sensordata: np.ndarray
+    touch_adr: int  # the ground touch sensor's index in sensordata (−1: no ground, `physics.contact`)
 
 
 class StepState(NamedTuple):
@@ -155,6 +159,9 @@ class LoopParts(NamedTuple):
     # estimation.mode (issue 29): the payload's estimator, whose estimate the controllers read
     est_on: bool
     est: object  # estimation.estimator.EstimatorState (a placeholder of the same types when off)
+    # [ground] (issue 30): the mission's ground phases (`control.ground_phases`)
+    ground_on: bool
+    ground: object  # control.ground_phases.GroundKernel (a placeholder of the same types when off)
 
 
 @njit
@@ -207,7 +214,7 @@ def loop_parts(sim: "Simulation", rec: "Recorder") -> LoopParts:
     mj = MjState(np.uint64(m._address), np.uint64(d._address), time_buf, np.uint64(time_buf.ctypes.data), d.qpos, d.qvel,
                  d.ctrl, d.warning.number, int(idx.payload_qpos), int(idx.payload_qvel), sim.heli_q, sim.heli_v,
                  i64(idx.servo_act), i64(idx.thrust_act), int(sim.n_sub), float(sim.dt_c), d.act, d.qacc, sim.rotor_q,
-                 sim.thrust_actadr)  # fmt: skip
+                 sim.thrust_actadr, d.sensordata, touch_address(m))  # fmt: skip
     s = sc.stability
     step = StepState(sim.desired_frame, sim.measured_feedforward, bool(sim.noise_on), sim.noise_std, float(s.max_pos_err_m),
                      float(s.max_att_err_deg), sim.g, float(sc.cable.length_m), float(sim.k), sim.heading,
@@ -224,7 +231,8 @@ def loop_parts(sim: "Simulation", rec: "Recorder") -> LoopParts:
                      rcg, sim.inversion.kernel_state(with_lead=_lead_runs(sim)), sim.cmd_noise.kernel_state(), rec.kernel_state(),
                      sim.li2014, cone, np.array(sim.alpha, dtype=float)[alloc_idx], sim.li_formation.kernel_state(),
                      sim.incremental.kernel_state(), alloc_idx, sim.escape, sim.attitude_trim, sim.line_support, sim.time_warp,
-                     sim.estimator is not None, _estimator_state(sim))  # fmt: skip
+                     sim.estimator is not None, _estimator_state(sim), sim.ground is not None,
+                     _ground_kernel(sim))  # fmt: skip
 
 
 def compiled_estimation(sc) -> bool:
@@ -235,6 +243,20 @@ def compiled_estimation(sc) -> bool:
 
 
 _PLACEHOLDER_ESTIMATOR: list = []
+_PLACEHOLDER_GROUND: dict = {}
+
+
+def _ground_kernel(sim: "Simulation"):
+    """The ground phases' GroundKernel, or (no [ground]) a placeholder of its types, never run."""
+    if sim.ground is not None:
+        return sim.ground.kernel
+    n = sim.n
+    if n not in _PLACEHOLDER_GROUND:
+        ps = gp.phase_state(np.zeros(gp.N_PARAMS), np.zeros((n, 3)), np.zeros(6), 0.0)
+        k = len(gp.PHASES)
+        _PLACEHOLDER_GROUND[n] = gp.GroundKernel(ps, np.zeros(10), np.zeros(1, np.int64), np.zeros(1), np.zeros((k, n)),
+                                                 np.zeros((k, n)), np.zeros(13))  # fmt: skip
+    return _PLACEHOLDER_GROUND[n]
 
 
 def _estimator_state(sim: "Simulation"):
@@ -257,7 +279,7 @@ def _lead_runs(sim: "Simulation") -> bool:
     design's, once step 0 started it (always in `multilift run`; an environment whose agent
     stands in for the bottom layer from step 0 never calls it, and never runs that layer)."""
     lead = sim.inversion.lead
-    return not sim.li2014 and lead is not None and lead.diff.prev is not None
+    return not sim.li2014 and lead is not None and bool(lead.diff.started[0])
 
 
 _PLACEHOLDER_CONES: dict = {}

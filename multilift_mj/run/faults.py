@@ -514,7 +514,7 @@ class FaultRunner:
         that the jump of the allocation at a fault is not differentiated into a kick of
         the helicopters (rates restart from zero)."""
         sim = self.sim
-        if sim.rcg_diff is None or sim.rcg_diff.prev is None:
+        if sim.rcg_diff is None or not sim.rcg_diff.started[0]:
             return
         res = _hover(make(), wrench, (np.asarray(sim.alpha, dtype=float) * np.ones(sim.n))[keep])
         forces = np.zeros((sim.n, 3))

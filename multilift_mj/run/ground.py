@@ -2,9 +2,11 @@
 force-driven phases, per-phase tracking and the summary's ``ground`` block.
 
 `Simulation` builds a `GroundPhases` when ``ground.enabled``; its per-step math is the
-kernels of `control.ground_phases` (`phase_update`, `phase_references`, `set_contact`,
-`ground_sample_into`) and `physics.contact.contact_normal_force`. The compiled loop does
-not call them yet: `Simulation.uses_compiled_loop()` is False while ground phases are on.
+kernels of `control.ground_phases` on its `GroundKernel` (`ground_control`,
+`phase_references`, `ground_track`, `set_contact`, `ground_sample_into`) and the contact
+force of MuJoCo's touch sensor (`physics.contact.contact_force`). The compiled step
+(`run.step_parts.run_stages`) calls the same kernels on the same arrays: both loops fly a
+ground mission bit for bit.
 
 The scenario's ``trajectory.start_ned_m`` gives the start's north and east; its down is
 replaced by the resting height of the container on the ground plane (the plane passes
@@ -35,13 +37,12 @@ from multilift_mj.control.helicopter import drag_ned, invert_thrust
 from multilift_mj.control.trajectory import DesiredState, SmoothMove, TransportTrajectory
 from multilift_mj.ground import slope_normal_mj
 from multilift_mj.model import InitialState
-from multilift_mj.physics.contact import normal_force
+from multilift_mj.physics.contact import contact_force
 
 if TYPE_CHECKING:
     from multilift_mj.run.simulation import Simulation
 
-#: `Trajectory.kind` of the ground mission (not a `sample_into` kind: `ground_sample_into`).
-KIND_GROUND = 2
+KIND_GROUND = gp.KIND_GROUND
 
 
 def up_normal_ned(g) -> np.ndarray:
@@ -58,16 +59,19 @@ def resting_pose(sc, north: float, east: float, yaw_rad: float | None = None) ->
     pos = np.array([north, east, down_ground]) + half * n
     yaw = math.radians(sc.trajectory.yaw_deg) if yaw_rad is None else float(yaw_rad)
     R_yaw = frames.euler_to_dcm(np.array([0.0, 0.0, yaw]))
+    return pos, frames.dcm_to_euler(resting_tilt(n) @ R_yaw)
+
+
+def resting_tilt(n: np.ndarray) -> np.ndarray:
+    """(3, 3) the rotation that turns the body's down axis onto −n (n: the plane's up normal, NED)."""
     z = np.array([0.0, 0.0, 1.0])  # body down → −n
     axis = np.cross(z, -n)
     s, c = float(np.linalg.norm(axis)), float(z @ -n)
     if s < 1e-12:
-        R_tilt = np.eye(3)
-    else:
-        k = axis / s
-        K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
-        R_tilt = np.eye(3) + s * K + (1 - c) * K @ K
-    return pos, frames.dcm_to_euler(R_tilt @ R_yaw)
+        return np.eye(3)
+    k = axis / s
+    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + s * K + (1 - c) * K @ K
 
 
 class GroundTrajectory:
@@ -150,6 +154,10 @@ class GroundPhases:
         self.contact_log = np.full(n_steps, np.nan)  # contact normal force, N, at each control step
         self.peak = np.zeros((len(gp.PHASES), self.n))  # per phase, per cable: the physics-step tension peak
         self.low = np.full((len(gp.PHASES), self.n), np.inf)  # ... and minimum
+        n_up = up_normal_ned(g)
+        rest = np.concatenate([n_up, [0.5 * float(sc.payload.size_m()[2])], resting_tilt(n_up).ravel()])
+        #: What the control step reads and writes (both loops: `control.ground_phases`).
+        self.kernel = gp.GroundKernel(self.state, traj.gparams, self.phase_log, self.contact_log, self.peak, self.low, rest)
         self._buf = {k: np.zeros((self.n, 3)) for k in ("f", "p", "v", "a", "r")}
         #: Why the lift was aborted after a fault (`after_fault`), and when; None / nan: not.
         self.abort_reason: str | None = None
@@ -172,18 +180,10 @@ class GroundPhases:
         return int(self.state.phase[0])
 
     def control(self, obs, des: DesiredState) -> dict[str, Any] | None:
-        """Advance the phase; in a force-driven phase, the cable forces and the helicopter
-        commands (d.ctrl) and the step's outputs; else None (the layers fly the step)."""
+        """Advance the phase (`gp.ground_control`); in a force-driven phase, the cable forces
+        and the helicopter commands (d.ctrl) and the step's outputs; else None (the layers fly the step)."""
         p = obs.payload
-        before = self.phase
-        ph = gp.phase_update(self.state, obs.t, obs.tension, p.pos, p.vel, p.euler)
-        step = int(round(obs.t / self.sim.dt_c))
-        if 0 <= step < self.phase_log.size:
-            self.phase_log[step], self.contact_log[step] = ph, self.state.fstate[gp.F_CONTACT]
-        if ph == gp.UNLOAD and before != gp.UNLOAD:
-            self.sim.trajectory.freeze(obs.t)
-            if self.sim.attitude_trim.on[0]:  # a fault's trim: the container settles flat, not in the trim
-                self.settle_anchor(p.pos, p.euler)
+        ph = gp.ground_control(self.kernel, obs.t, self.sim.dt_c, obs.tension, p.pos, p.vel, p.euler, self.sim.attitude_trim.on)
         if not gp.force_driven(ph):
             return None
         return self._force_driven_step(obs, des)
@@ -191,7 +191,7 @@ class GroundPhases:
     def _force_driven_step(self, obs, des: DesiredState) -> dict[str, Any]:
         sim, b = self.sim, self._buf
         f = self.state.fstate
-        R = frames.euler_to_dcm(f[gp.F_ANCHOR + 3 : gp.F_ANCHOR + 6])
+        R = frames.euler_to_dcm_one(f[gp.F_ANCHOR + 3 : gp.F_ANCHOR + 6])
         gp.phase_references(self.state, sim.g, R, b["f"], b["p"], b["v"], b["a"], b["r"])
         forces, ref_p, ref_v, ref_a = b["f"].copy(), b["p"].copy(), b["v"].copy(), b["a"].copy()
         # helicopters that left (faults) and the blend to a re-spaced formation; else only remembered
@@ -205,25 +205,13 @@ class GroundPhases:
 
         after_fault(self, fr, rec)
 
-    def settle_anchor(self, pos: np.ndarray, euler: np.ndarray) -> None:
-        """Unload from the resting pose under the container (its yaw now), the trim dropped:
-        a container set down in a fault's trim (a few degrees) tips flat on the ground, and an
-        anchor at the tilted touchdown pose would stretch the cables on the side that goes down."""
-        rest_pos, rest_euler = resting_pose(self.sim.sc, float(pos[0]), float(pos[1]), float(euler[2]))
-        f = self.state.fstate
-        f[gp.F_ANCHOR : gp.F_ANCHOR + 3], f[gp.F_ANCHOR + 3 : gp.F_ANCHOR + 6] = rest_pos, rest_euler
-        self.sim.attitude_trim.on[0] = False
-
     def after_physics(self) -> None:
         """After a control step's physics: the contact normal force for the next phase update."""
-        gp.set_contact(self.state, normal_force(self.sim.data))
+        gp.set_contact(self.state, contact_force(self.sim.data, self.sim.model))
 
     def track(self, tension: np.ndarray) -> None:
         """Per-physics-step tension peak and minimum of the current phase."""
-        ph = self.phase
-        np.maximum(self.peak[ph], tension, out=self.peak[ph])
-        active = self.sim.hook.active  # a cable a fault took reads 0: not a slack cable
-        np.minimum(self.low[ph], tension if active.all() else np.where(active, tension, np.inf), out=self.low[ph])
+        gp.ground_track(self.kernel, tension, self.sim.hook.active)
 
     def tension_lost(self) -> bool:
         """A cable in service slack (≤ 0 N) in a phase that does not plan slack."""
@@ -242,4 +230,4 @@ def contact_force_now(sim: "Simulation") -> float:
     d.qpos[:], d.qvel[:], d.act[:], d.ctrl[:] = sim.data.qpos, sim.data.qvel, sim.data.act, sim.data.ctrl
     d.xfrc_applied[:] = sim.data.xfrc_applied
     mujoco.mj_forward(sim.model, d)
-    return normal_force(d)
+    return contact_force(d, sim.model)

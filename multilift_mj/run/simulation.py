@@ -349,10 +349,6 @@ class Simulation:
             if self.loop == "compiled":
                 raise RuntimeError("estimation.mode = 'team' and model_error.mass_estimator = 'rls' run in the Python loop only (for now)")
             return False
-        if self.sc.ground.enabled:  # the ground phases run in the Python loop (issue 30: not yet compiled)
-            if self.loop == "compiled":
-                raise RuntimeError("loop='compiled' does not run ground phases yet ([ground]: the Python loop)")
-            return False
         ok = compiled_loop_supported() and self.hook.native
         if self.loop == "compiled":
             if not ok:

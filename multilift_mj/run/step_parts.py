@@ -23,6 +23,7 @@ import numpy as np
 
 from multilift_mj import frames
 from multilift_mj.control import allocation as al
+from multilift_mj.control import ground_phases as gp
 from multilift_mj.control.cone import cone_allocate
 from multilift_mj.control.faulted import escape_references, line_allocate, scatter_forces, trim_desired
 from multilift_mj.control.filters import update_state
@@ -151,7 +152,8 @@ def _boundary(s, wind_state, noise, n, istate):  # pragma: no cover - compiled
 
 
 @njit_inline
-def _observe(mj, s, hk, wind_state, warp, trajectory_kind, trajectory_params, trim, scr):  # pragma: no cover - compiled
+def _observe(mj, s, hk, wind_state, warp, trajectory_kind, trajectory_params, gparams, trim,
+             scr):  # pragma: no cover - compiled
     """Simulation.begin_control_step: kinematics, wind, the force hook (scr.tension,
     scr.dirn), the desired state (scr.des); returns the time and the observation."""
     mj_step1(mj.m_ptr, mj.d_ptr)
@@ -165,7 +167,10 @@ def _observe(mj, s, hk, wind_state, warp, trajectory_kind, trajectory_params, tr
     frames.ned_to_mj_into(hk.out_dir, scr.dirn)
     des = scr.des
     tau, sig, sigd = warp_time(warp, t)  # = TrimmedTrajectory.sample
-    sample_into(trajectory_kind, trajectory_params, tau, des)
+    if trajectory_kind == gp.KIND_GROUND:  # = GroundTrajectory.sample
+        gp.ground_sample_into(trajectory_params, gparams, tau, des)
+    else:
+        sample_into(trajectory_kind, trajectory_params, tau, des)
     warp_desired(des, sig, sigd)
     trim_desired(des, trim, t)
     return t, pos, vel, R, euler, omega, hpos, hvel, wind
@@ -224,16 +229,19 @@ def _bottom(s, li2014, heli, incremental, ref_p, ref_v, ref_a, hpos, hvel, f_ff,
 
 @njit_inline
 def _physics(mj, s, hk, rs, noise, integrating, scr, istate, t, pos, vel, euler, omega, hpos, hvel, wind, ref_p,
-             forces, wrench, cmds, track_min):  # pragma: no cover - compiled
+             forces, wrench, cmds, track_min, ground_on, gk):  # pragma: no cover - compiled
     """The step's end: command noise, d.ctrl, the record, the physics sub-steps (with
     `track_min`, scr.sub_min: each cable's lowest tension in the later ones, for an agent's
-    reward); istate[I_STEP] advanced."""
+    reward; `ground_on`: the ground phases' tension extremes and, after them, the contact
+    force, = GroundPhases.track and after_physics); istate[I_STEP] advanced."""
     des, tension = scr.des, scr.tension
     if s.noise_on:
         st.add_command_noise(cmds, noise, s.noise_std)
     st.write_controls(mj.ctrl, mj.servo_act, mj.thrust_act, cmds)
     # ---- Recorder.record ----
     track_extremes(t, tension, rs.t_loss, rs.max_tension, rs.min_tension, hk.active)
+    if ground_on:
+        gp.ground_track(gk, tension, hk.active)
     step = istate[I_STEP]
     if step % rs.every == 0:
         k = istate[I_REC_K]
@@ -248,10 +256,14 @@ def _physics(mj, s, hk, rs, noise, integrating, scr, istate, t, pos, vel, euler,
         mj_step1(mj.m_ptr, mj.d_ptr)
         hook_kernel(hk)
         track_extremes(_mj_time(mj), hk.out_tension, rs.t_loss, rs.max_tension, rs.min_tension, hk.active)
+        if ground_on:
+            gp.ground_track(gk, hk.out_tension, hk.active)
         if track_min:
             for i in range(sub_min.shape[0]):
                 sub_min[i] = min(sub_min[i], hk.out_tension[i])
         mj_step2(mj.m_ptr, mj.d_ptr)
+    if ground_on:
+        gp.set_contact(gk.ps, mj.sensordata[mj.touch_adr])
     istate[I_STEP] = step + 1
 
 
@@ -311,7 +323,8 @@ def run_stages(p, scr, istate, first, last, loop):  # pragma: no cover - compile
             if code >= 0:
                 return code
             t, pos, vel, R, euler, omega, hpos, hvel, wind = _observe(mj, s, hk, p.wind, p.warp, p.trajectory_kind,
-                                                                      p.trajectory_params, p.trim, scr)  # fmt: skip
+                                                                      p.trajectory_params, p.ground.gparams, p.trim,
+                                                                      scr)  # fmt: skip
             if p.est_on:  # = Simulation.estimate: what the controllers read of the payload
                 cpos, cvel, cR, ceuler, comega = estimate_step(p.est, istate[I_STEP], pos, vel, R)
             else:
@@ -323,11 +336,21 @@ def run_stages(p, scr, istate, first, last, loop):  # pragma: no cover - compile
                 _keep_view(scr, (cpos, cvel, cR, ceuler, comega))
                 istate[I_STATUS] = status
                 return CODE_FAILED
-            R_frame = st.allocation_frame(s.desired_frame, des[3], cR)  # = Simulation.control_top
-            force, moment, wrench, acc, wdot = pid_update(pid, des[0], des[1], des[2], des[3], des[4], des[5], cpos, cvel,
-                                                          ceuler, comega, R_frame, pid.rate_alpha)  # fmt: skip
-            code = CODE_READY
+            # = GroundPhases.control: a phase that sets the cable forces itself (top layer, allocator idle)
+            phase_forces = p.ground_on and gp.force_driven(gp.ground_control(p.ground, t, mj.dt, tension, cpos, cvel,
+                                                                             ceuler, p.trim.on))  # fmt: skip
+            if phase_forces:
+                f = p.ground.ps.fstate
+                R_frame = frames.euler_to_dcm_one(f[gp.F_ANCHOR + 3 : gp.F_ANCHOR + 6])  # the anchor's attitude
+                force, moment, wrench, acc, wdot = np.zeros(3), np.zeros(3), np.zeros(6), np.zeros(3), np.zeros(3)
+                code = CODE_ALLOCATED  # (the environments refuse [ground]: a loop run's step goes on)
+            else:
+                R_frame = st.allocation_frame(s.desired_frame, des[3], cR)  # = Simulation.control_top
+                force, moment, wrench, acc, wdot = pid_update(pid, des[0], des[1], des[2], des[3], des[4], des[5], cpos,
+                                                              cvel, ceuler, comega, R_frame, pid.rate_alpha)  # fmt: skip
+                code = CODE_READY
         else:
+            phase_forces = False
             t, pos, vel, R, euler, omega, hpos, hvel, wind = scr.t[0], scr.pos, scr.vel, scr.R, scr.euler, scr.omega, \
                 scr.heli_pos, scr.heli_vel, scr.wind  # fmt: skip
             R_frame, force, moment, wrench, acc, wdot = scr.R_frame, scr.force, scr.moment, scr.wrench, scr.acc, scr.wdot
@@ -345,8 +368,12 @@ def run_stages(p, scr, istate, first, last, loop):  # pragma: no cover - compile
                           force, moment, wrench, acc, wdot)  # fmt: skip
             return code
         if first <= ST_FORMATION:  # = Simulation.control_bottom up to the inversion
-            ref_p, ref_v, ref_a = _references(s, li2014, p.formation, p.rcg, p.escape, t, des, forces, cpos, cvel, cR,
-                                              comega, R_frame, acc, wdot)  # fmt: skip
+            if phase_forces:  # = GroundPhases._force_driven_step
+                ref_p, ref_v, ref_a = gp.ground_references(p.ground, s.attachments, R_frame, forces)
+                escape_references(p.escape, t, des[0], des[1], des[2], ref_p, ref_v, ref_a)
+            else:
+                ref_p, ref_v, ref_a = _references(s, li2014, p.formation, p.rcg, p.escape, t, des, forces, cpos, cvel, cR,
+                                                  comega, R_frame, acc, wdot)  # fmt: skip
             st.hold_heading(des[1], s.heading)
             v_air = hvel - s.heli_wind
             f_ff = st.cable_feedforward(s.measured_feedforward, s.has_cmd_force, st.cable_forces_ned(tension, dirn),
@@ -373,8 +400,8 @@ def run_stages(p, scr, istate, first, last, loop):  # pragma: no cover - compile
                 return CODE_BOTTOM_READY
             scr.cmds[:, :] = cmds
             return CODE_COMMANDED
-        _physics(mj, s, hk, p.rec, p.noise, not pid.hold[0], scr, istate, t, pos, vel, euler, omega, hpos, hvel, wind,
-                 ref_p, forces, wrench, cmds, not loop)  # fmt: skip
+        _physics(mj, s, hk, p.rec, p.noise, phase_forces or not pid.hold[0], scr, istate, t, pos, vel, euler, omega, hpos,
+                 hvel, wind, ref_p, forces, wrench, cmds, not loop, p.ground_on, p.ground)  # fmt: skip
         if not loop:
             if first <= ST_TOP:
                 _keep_top(scr, t, pos, vel, R, euler, omega, hpos, hvel, wind, (cpos, cvel, cR, ceuler, comega), R_frame,
