@@ -49,12 +49,13 @@ def _type_checking_only(tree: ast.AST) -> set[int]:
     return skip
 
 
-def import_graph() -> dict[str, set[str]]:
+def import_graph(annotations: bool = False) -> dict[str, set[str]]:
+    """Module → modules it imports (`annotations`: those under ``if TYPE_CHECKING:`` too)."""
     mods = _modules()
     edges: dict[str, set[str]] = collections.defaultdict(set)
     for name, path in mods.items():
         tree = ast.parse(path.read_text())
-        skip = _type_checking_only(tree)
+        skip = set() if annotations else _type_checking_only(tree)
         pkg = name if path.name == "__init__.py" else name.rpartition(".")[0]
         for node in ast.walk(tree):
             if id(node) in skip:
@@ -88,8 +89,8 @@ def _layer(name: str) -> int:
     return rank
 
 
-def test_no_import_circle():
-    edges = import_graph()
+def import_circles(edges: dict[str, set[str]]) -> list[list[str]]:
+    """The import graph's circles (strongly connected components of more than one module)."""
     index: dict[str, int] = {}
     low: dict[str, int] = {}
     stack: list[str] = []
@@ -122,7 +123,26 @@ def test_no_import_circle():
     for v in list(edges):
         if v not in index:
             visit(v)
+    return cycles
+
+
+def test_no_import_circle():
+    cycles = import_circles(import_graph())
     assert not cycles, f"import circles: {cycles}"
+
+
+#: The one circle left when annotation-only imports count (issue 28, item 5: `run/`'s
+#: modules annotate with `Simulation`, which imports them). It may shrink, not grow.
+KNOWN_ANNOTATION_CIRCLE = {"multilift_mj.run.compiled", "multilift_mj.run.faults", "multilift_mj.run.ground",
+                           "multilift_mj.run.ground_faults", "multilift_mj.run.ground_summary", "multilift_mj.run.recorder",
+                           "multilift_mj.run.recovery", "multilift_mj.run.simulation", "multilift_mj.run.step_parts"}  # fmt: skip
+
+
+def test_import_circles_counting_annotation_imports():
+    """With ``if TYPE_CHECKING:`` imports counted: no circle but (a part of) the known one
+    (`config` ⇄ the allocator's settings ⇄ constraints is gone: a Protocol and `Any`)."""
+    cycles = import_circles(import_graph(annotations=True))
+    assert len(cycles) <= 1 and all(set(c) <= KNOWN_ANNOTATION_CIRCLE for c in cycles), cycles
 
 
 def test_no_import_runs_up_the_layers():

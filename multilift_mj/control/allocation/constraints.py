@@ -10,14 +10,22 @@ scaled by T_max, separation rows by d_min (see :mod:`.allocator`).
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import numpy as np
 
 from multilift_mj.geometry import geometry_matrix
 
-if TYPE_CHECKING:
-    from multilift_mj.control.allocation.settings import AllocatorSettings
+
+class ConstraintSettings(Protocol):
+    """What the constraint rows read of `control.allocation.settings.AllocatorSettings`
+    (structural: that module imports this one)."""
+
+    min_separation_m: float
+    polyhedron_azimuths: int
+    polyhedron_ring_polar_deg: tuple[float, ...]
+    tension_min_N: float
+    tension_max_N: float
 
 
 # Bias (units of T_max) of a cable's horizontal force towards its attachment azimuth
@@ -110,7 +118,7 @@ def _pair_difference(n: int) -> np.ndarray:
     return D
 
 
-def _separation_rows(forces_hat: np.ndarray, attachments: np.ndarray, settings: AllocatorSettings) -> tuple[np.ndarray, np.ndarray]:
+def _separation_rows(forces_hat: np.ndarray, attachments: np.ndarray, settings: ConstraintSettings) -> tuple[np.ndarray, np.ndarray]:
     """Linearised separation rows at scaled forces F̂⁰ (N, 3): (R (P, 3N), rhs (P,)), R F̂ ≤ rhs.
 
     Written plainly (loops) on purpose: the allocator's vectorised version is checked
@@ -165,7 +173,7 @@ def _check_attachments(attachments: np.ndarray) -> np.ndarray:
 
 
 def _tension_rows(
-    alpha: float | np.ndarray, attachment_dirs: np.ndarray, settings: AllocatorSettings, polyhedron: tuple[np.ndarray, np.ndarray] | None = None
+    alpha: float | np.ndarray, attachment_dirs: np.ndarray, settings: ConstraintSettings, polyhedron: tuple[np.ndarray, np.ndarray] | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
     """Tension rows on the stacked scaled forces: (R (N(M+1), 3N), rhs (N(M+1),)), R F̂ ≤ rhs.
 

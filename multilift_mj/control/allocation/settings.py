@@ -17,12 +17,13 @@ import dataclasses
 import functools
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from multilift_mj.constants import CABLE_TENSION_MAX_N, MIN_SEPARATION_M
 
-if TYPE_CHECKING:
-    from multilift_mj.config import Scenario
+#: A `multilift_mj.config.Scenario` (not imported: `config` imports this module, and the
+#: import graph has no circles, annotation-only imports counted).
+Scenario = Any
 
 #: An invalid value: (field or scenario key, value, reason).
 Problem = tuple[str, Any, str]
