@@ -105,6 +105,8 @@ def cmd_compile(a: argparse.Namespace) -> int:  # noqa: ARG001
     from multilift_mj.run.warmup import warm_up
 
     w = warm_up()
+    if w.numba:
+        _warm_up_vector()
     if not w.numba:
         print(
             "multilift: numba is off (MULTILIFT_NO_NUMBA) or unavailable: runs use the Python loop, "
@@ -115,6 +117,15 @@ def cmd_compile(a: argparse.Namespace) -> int:  # noqa: ARG001
     else:
         print(f"the run loop is compiled already (loaded from {w.cache_dir} in {w.seconds:.1f} s)")
     return 0
+
+
+def _warm_up_vector() -> None:
+    """The vector environment's compiled step (`gym.vector`), when the ``rl`` extras are installed."""
+    try:
+        from multilift_mj.gym.vector import warm_up
+    except ImportError:  # no gymnasium / dm_control: nothing to warm up
+        return
+    warm_up()
 
 
 def analysis_report(study: str, out: Path, res: dict[str, Any]) -> str:

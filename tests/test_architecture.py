@@ -15,7 +15,7 @@ ROOT = Path(__file__).resolve().parents[1] / "multilift_mj"
 #: Layers, lowest first: a module may import its own layer and those below.
 LAYERS = (
     ("multilift_mj", "multilift_mj.lazy", "multilift_mj.constants", "multilift_mj.jit", "multilift_mj.names", "multilift_mj.frames", "multilift_mj.geometry", "multilift_mj.layout", "multilift_mj.storage", "multilift_mj.outdirs",
-     "multilift_mj.data", "multilift_mj.toml_text", "multilift_mj.run_folder", "multilift_mj.seeds"),
+     "multilift_mj.data", "multilift_mj.toml_text", "multilift_mj.run_folder", "multilift_mj.seeds", "multilift_mj.qp_build"),
     # the scenario, and the allocator's settings it takes its defaults and checks from
     ("multilift_mj.config", "multilift_mj.ground", "multilift_mj.config_coerce", "multilift_mj.config_bounds", "multilift_mj.outputs", "multilift_mj.faults", "multilift_mj.catalog", "multilift_mj.control.allocation.settings", "multilift_mj.control.allocation.constraints",
      "multilift_mj.estimation.settings"),

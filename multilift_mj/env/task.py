@@ -23,7 +23,6 @@ with warnings.catch_warnings():
     from dm_control.mujoco import wrapper
     from dm_control.rl import control
 
-from multilift_mj import frames
 from multilift_mj.config import ConfigError, Scenario, apply_overrides, load_scenario
 from multilift_mj.control.allocation import CableForceAllocator
 from multilift_mj.control.helicopter import HelicopterController
@@ -39,6 +38,7 @@ from multilift_mj.env.layers import (
     action_bounds,
     observation_shapes,
 )
+from multilift_mj.env.reward import reward_constants, step_reward
 from multilift_mj.run import ExitStatus, Observation, Simulation
 from multilift_mj.run.handoff import SteppedLoop
 from multilift_mj.run.recorder import Recorder
@@ -190,6 +190,7 @@ class MultiliftTask(control.Task):
         self._held_refs: dict[str, np.ndarray] = {}
         st = sc.stability
         rc = reward
+        self._reward_constants = reward_constants(self.dt, st, rc)
         self._worst_reward = -self.dt * (st.max_pos_err_m / rc.pos_scale_m + math.radians(st.max_att_err_deg) / rc.att_scale_rad + rc.slack_penalty * self.n)
         self._reward = 0.0
         #: Why the episode ended (COMPLETED while it runs or when it reached the time limit).
@@ -339,22 +340,10 @@ class MultiliftTask(control.Task):
             # Step 0 ran in Python (it starts every filter and the allocator), as in `multilift run`.
             ep.stepper = SteppedLoop(ep.sim, ep.recorder, ep.step)
         self._begin_control_step(physics)
-        rc, st = self.reward_config, self.scenario.stability
         obs_t, pos, euler, tension = self._reward_inputs
-        des_pos, des_euler = ep.des.pos, ep.des.euler
-        e = des_pos - pos
-        e_p = math.sqrt(e @ e)
-        ea = frames.wrap_angle(des_euler - euler)
-        e_a = math.sqrt(ea @ ea)
-        e_p = st.max_pos_err_m if not e_p <= st.max_pos_err_m else e_p  # NaN → the threshold
-        att_max = math.radians(st.max_att_err_deg)
-        e_a = att_max if not e_a <= att_max else e_a
-        slack = 0
-        if obs_t > st.tension_loss_after_s:
-            lowest = np.minimum(physics.substep_min_tension, tension)
-            slack = int(np.count_nonzero(~(lowest > 0.0)))
-            self.tension_lost |= slack > 0
-        r = -self.dt * (e_p / rc.pos_scale_m + e_a / rc.att_scale_rad + rc.slack_penalty * slack)
+        r, slack = step_reward(ep.des.pos, pos, ep.des.euler, euler, obs_t, tension, physics.substep_min_tension,
+                               self._reward_constants)  # fmt: skip
+        self.tension_lost |= slack > 0
         if self.exit_status is not ExitStatus.COMPLETED:
             r += self._worst_reward * max(self.n_steps - ep.step, 0)
         self._reward = r

@@ -38,8 +38,9 @@ from typing import Any, Mapping
 import numpy as np
 from gymnasium import spaces
 
-from multilift_mj import frames
 from multilift_mj.env import HELICOPTER_COMMANDS, observation_shapes
+from multilift_mj.env.reward import wrapped
+from multilift_mj.jit import njit
 
 #: Values of MultiliftEnv(observation=...).
 OBSERVATIONS = ("features", "dict")
@@ -60,6 +61,47 @@ def feature_names(n: int, layer: str, size: int) -> list[str]:
     return [f"{name}[{k}]" for name, length in blocks for k in range(length)]
 
 
+@njit
+def _put(out: np.ndarray, k: int, x: float) -> int:
+    out[k] = min(max(x, -FEATURE_BOUND), FEATURE_BOUND)  # = np.clip, then float32 (out's type)
+    return k + 1
+
+
+@njit
+def _rotated(R: np.ndarray, a: np.ndarray, b: np.ndarray, j: int) -> float:
+    """(Rᵀ (a − b))_j."""
+    x = 0.0
+    for m in range(3):
+        x += R[m, j] * (a[m] - b[m])
+    return x
+
+
+@njit
+def task_features_into(out: np.ndarray, R: np.ndarray, pos_des: np.ndarray, pos: np.ndarray, vel_des: np.ndarray,
+                       vel: np.ndarray, euler_des: np.ndarray, euler: np.ndarray, omega: np.ndarray, wind: np.ndarray,
+                       tension: np.ndarray, tension_max: float, reference: np.ndarray, units: np.ndarray) -> int:
+    """The features every layer has (module table: pos_err … reference) into out[:m],
+    clipped to ±FEATURE_BOUND; R = wrench_frame. Returns m. The one definition: the
+    Gymnasium environment and the vector environment (`gym.vector`) both call it."""
+    zero = np.zeros(3)
+    k = 0
+    for j in range(3):
+        k = _put(out, k, _rotated(R, pos_des, pos, j) / POS_UNIT_M)
+    for j in range(3):
+        k = _put(out, k, _rotated(R, vel_des, vel, j) / VEL_UNIT_MPS)
+    for j in range(3):
+        k = _put(out, k, wrapped(euler_des[j] - euler[j]) / ATT_UNIT_RAD)
+    for j in range(3):
+        k = _put(out, k, omega[j] / OMEGA_UNIT_RADPS)
+    for j in range(3):
+        k = _put(out, k, _rotated(R, wind, zero, j) / WIND_UNIT_MPS)
+    for i in range(tension.shape[0]):
+        k = _put(out, k, tension[i] / tension_max)
+    for i in range(reference.shape[0]):
+        k = _put(out, k, reference[i] / units[i])
+    return k
+
+
 class FeatureObservation:
     """dm_env observation + the zero action's command → the flat float32 features."""
 
@@ -71,20 +113,16 @@ class FeatureObservation:
         self.space = spaces.Box(-FEATURE_BOUND, FEATURE_BOUND, (len(self.names),), np.float32)
 
     def __call__(self, o: Mapping[str, np.ndarray], reference: np.ndarray) -> np.ndarray:
-        Rt = o["wrench_frame"].T
-        parts = [
-            Rt @ (o["payload_pos_des"] - o["payload_pos"]) / POS_UNIT_M,
-            Rt @ (o["payload_vel_des"] - o["payload_vel"]) / VEL_UNIT_MPS,
-            frames.wrap_angle(o["payload_euler_des"] - o["payload_euler"]) / ATT_UNIT_RAD,
-            o["payload_omega"] / OMEGA_UNIT_RADPS,
-            Rt @ o["wind"] / WIND_UNIT_MPS,
-            o["cable_tension"] / self.tension_max_N,
-            reference / self.units,
-        ]
+        out = np.empty(len(self.names), np.float32)
+        k = task_features_into(out, o["wrench_frame"], o["payload_pos_des"], o["payload_pos"], o["payload_vel_des"],
+                               o["payload_vel"], o["payload_euler_des"], o["payload_euler"], o["payload_omega"], o["wind"],
+                               o["cable_tension"], float(self.tension_max_N), np.ascontiguousarray(reference, np.float64),
+                               self.units)  # fmt: skip
         if self.layer == HELICOPTER_COMMANDS:
-            parts += [((o["heli_pos_ref"] - o["heli_pos"]) / POS_UNIT_M).ravel(), ((o["heli_vel_ref"] - o["heli_vel"]) / VEL_UNIT_MPS).ravel()]
-        x = np.concatenate(parts)
-        return np.clip(x, -FEATURE_BOUND, FEATURE_BOUND).astype(np.float32)
+            x = np.concatenate([((o["heli_pos_ref"] - o["heli_pos"]) / POS_UNIT_M).ravel(),
+                                ((o["heli_vel_ref"] - o["heli_vel"]) / VEL_UNIT_MPS).ravel()])  # fmt: skip
+            out[k:] = np.clip(x, -FEATURE_BOUND, FEATURE_BOUND)
+        return out
 
 
 class DictObservation:

@@ -12,6 +12,8 @@ ENV_IDS = {
     "multilift/Transport6-v0": "transport_6heli",
 }
 ENTRY_POINT = "multilift_mj.gym.core:MultiliftEnv"
+#: `gymnasium.make_vec(id, K, vectorization_mode="vector_entry_point")`: K copies in one compiled call.
+VECTOR_ENTRY_POINT = "multilift_mj.gym.vector:MultiliftVectorEnv"
 
 
 def register_envs() -> None:
@@ -19,4 +21,5 @@ def register_envs() -> None:
     themselves at the scenario's duration, so no TimeLimit wrapper is registered."""
     for env_id, scenario in ENV_IDS.items():
         if env_id not in registry:
-            register(id=env_id, entry_point=ENTRY_POINT, kwargs={"scenario": scenario}, nondeterministic=False)
+            register(id=env_id, entry_point=ENTRY_POINT, vector_entry_point=VECTOR_ENTRY_POINT,
+                     kwargs={"scenario": scenario}, nondeterministic=False)
