@@ -5,8 +5,12 @@ give a regression linear in the mass::
 
     y_k = φ_k m + e_k,   y_k = ½ (F_k + F_{k−1}),   φ_k = (v_k − v_{k−1}) / dt − g
 
-with F the summed cable forces on the payload (the hook load cells and cable directions,
-read exactly: the load cells' noise is not modelled), φ the specific force over the
+with F the summed cable forces on the payload as the hook load cells and hook-angle
+sensors read them: with `estimation.mode = "team"` the readings the team filter reads
+(`team.team_sense`: its noise and the cells' scale errors), with `"payload_ins"` the same
+sensor model with its own draws (`sensors.LoadCells`: `sensors.load_cell_std_frac`,
+`load_cell_bias_frac`, `cable_dir_std_deg`), in `truth` mode (the study's perfect sensing)
+and with `sensors.noiseless` the exact cable forces; φ the specific force over the
 step: with `estimation.mode = "payload_ins"` the payload IMU's (its increment rotated by
 the estimated attitude, the estimated bias removed), else the true velocity's difference
 (an ideal accelerometer at the CG); the trapezoid on F centres both on the same half step, and e the unmodelled aerodynamic force and the
@@ -25,16 +29,22 @@ after each update.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
 from multilift_mj.constants import GRAVITY
+from multilift_mj.estimation.belief import believed_mass
+from multilift_mj.estimation.sensors import LoadCells
 
 
 class MassEstimator:
     """RLS on the payload's mass (module docstring); `mass` (steps + 1,) the estimate at every control step."""
 
-    def __init__(self, believed_kg: float, memory_s: float, dt: float, n_steps: int) -> None:
+    def __init__(self, believed_kg: float, memory_s: float, dt: float, n_steps: int, cells: Any = None) -> None:
+        """cells: what reads the cable forces — None (exact), a `sensors.LoadCells`, or a
+        `team.TeamEstimator` (the readings its filter took at the same step)."""
+        self.cells = cells
         self.dt = float(dt)
         self.lam = 1.0 - self.dt / float(memory_s)
         self.m = float(believed_kg)
@@ -47,8 +57,9 @@ class MassEstimator:
 
     def update(self, k: int, vel: np.ndarray, cable_force_ned: np.ndarray, spec_force: np.ndarray | None = None) -> float:
         """The estimate after control step k's measurements (payload velocity (3,), cable forces (N, 3);
-        spec_force (3,): the IMU's specific force over the step, NED, in place of the velocity's difference)."""
-        force = np.asarray(cable_force_ned).sum(axis=0)
+        spec_force (3,): the IMU's specific force over the step, NED, in place of the velocity's difference).
+        The cable forces are the true ones; what the estimator uses is their reading (`self.cells`)."""
+        force = self.read_forces(k, cable_force_ned).sum(axis=0)
         if self.prev_vel is not None:
             if spec_force is None:
                 phi = (vel - self.prev_vel) / self.dt
@@ -66,18 +77,30 @@ class MassEstimator:
         return self.m
 
 
-def believed_mass(sc) -> float:
-    """The payload mass the controllers start from (`model_error.payload_mass_factor` × the plant's)."""
-    f = sc.model_error.payload_mass_factor
-    return sc.payload.mass_kg if f == 1.0 else f * sc.payload.mass_kg
+    def read_forces(self, k: int, cable_force_ned: np.ndarray) -> np.ndarray:
+        """(N, 3) NED: the cable forces of step k as the load cells read them."""
+        if self.cells is None:
+            return np.asarray(cable_force_ned)
+        if isinstance(self.cells, LoadCells):
+            return self.cells.forces(k, cable_force_ned)
+        ts = self.cells.team  # the team filter's readings of this step (`team_sense` ran first)
+        return ts.T[:, None] * ts.u
 
 
-def make_mass_estimator(sc, dt: float) -> MassEstimator | None:
-    """The scenario's mass estimator (`model_error.mass_estimator = "rls"`), else None."""
+def make_mass_estimator(sc, dt: float, seed: int = 0, estimator: Any = None) -> MassEstimator | None:
+    """The scenario's mass estimator (`model_error.mass_estimator = "rls"`), else None; it
+    reads the load cells (module docstring) of the run seed's draws, or `estimator`'s
+    (the `team` filter's)."""
     me = sc.model_error
     if me.mass_estimator == "off":
         return None
-    return MassEstimator(believed_mass(sc), me.mass_rls_memory_s, dt, int(round(sc.sim.duration_s / dt)))
+    n_steps = int(round(sc.sim.duration_s / dt))
+    cells = None
+    if sc.estimation.mode == "team":
+        cells = estimator
+    elif sc.estimation.mode != "truth" and not sc.sensors.noiseless:
+        cells = LoadCells(sc.sensors, seed, sc.helicopters.count, n_steps + 1)
+    return MassEstimator(believed_mass(sc), me.mass_rls_memory_s, dt, n_steps, cells)
 
 
 def mass_summary(sc, est: MassEstimator | None, rows: np.ndarray, t: np.ndarray) -> dict:

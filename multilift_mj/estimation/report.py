@@ -27,7 +27,7 @@ import numpy as np
 from scipy.stats import chi2
 
 from multilift_mj.estimation.mass import mass_summary
-from multilift_mj.estimation.settings import ModelErrorConfig, python_loop_only
+from multilift_mj.estimation.settings import ModelErrorConfig, estimation_or_model_error
 
 
 def recorded_steps(last_step: int, every: int) -> np.ndarray:
@@ -48,7 +48,7 @@ def estimation_outputs(sim: Any, every: int) -> tuple[dict[str, np.ndarray], dic
     state; `sim.mass_estimator`, its mass); None where neither runs and the model is exact."""
     est, mass = getattr(sim, "estimator", None), getattr(sim, "mass_estimator", None)
     sc = sim.sc
-    if est is None and mass is None and not python_loop_only(sc):
+    if est is None and mass is None and not estimation_or_model_error(sc):
         return None
     ts: dict[str, np.ndarray] = {}
     summary: dict[str, Any] = {"mode": sc.estimation.mode}

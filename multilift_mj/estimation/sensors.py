@@ -1,4 +1,5 @@
-"""The payload's sensors as compiled kernels (issue 29): an IMU and a GNSS receiver.
+"""The payload's sensors as compiled kernels (issue 29): an IMU and a GNSS receiver; and the
+hooks' load cells and hook-angle sensors as the mass estimator reads them (`LoadCells`).
 
 IMU: increments over each control step (as tactical IMUs output them: delta angles and
 delta velocities, their native-rate samples summed), in the body frame FRD at the CG::
@@ -150,3 +151,57 @@ def gps_sample(ss, k, pos, vel, R, z):
         return False
     z[:] = ss.ring_z[old]
     return True
+
+
+#: SeedSequence spawn key of the hook load cells' scale errors and (without the `team`
+#: filter, which draws its own) their noise: the run seed's fourth child, so the wind,
+#: the command noise and the payload's sensors keep their draws.
+LOAD_CELL_SPAWN_KEY = (3,)
+
+
+def load_cell_biases(sensors, seed: int, n: int) -> np.ndarray:
+    """(N,) each hook load cell's scale-factor error (a fraction of the reading), drawn once
+    from the run seed with 1σ `sensors.load_cell_bias_frac`; zeros when noiseless."""
+    if sensors.noiseless or sensors.load_cell_bias_frac == 0.0:
+        return np.zeros(n)
+    rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=LOAD_CELL_SPAWN_KEY))
+    return sensors.load_cell_bias_frac * rng.standard_normal(n)
+
+
+def sense_cable_force(T: float, u: np.ndarray, n4: np.ndarray, frac: float, dir_std: float, bias: float) -> tuple[float, np.ndarray]:
+    """One hook's load cell and hook-angle sensor: (tension, unit direction) read from the
+    true tension T and direction u (3,) with the standard normals n4 (4,): the reading
+    T (1 + b)(1 + frac n₀), the direction tilted by dir_std across itself (as
+    `team.team_sense`)."""
+    nd = n4[1:4]
+    d = nd - (nd @ u) * u
+    v = u + dir_std * d
+    return T * (1.0 + bias) * (1.0 + frac * n4[0]), v / math.sqrt(v @ v)
+
+
+class LoadCells:
+    """The hooks' load cells and hook-angle sensors, every control step, for the mass
+    estimator where no `team` filter reads them (`estimation.mode = "payload_ins"`): white
+    noise (`sensors.load_cell_std_frac` of the reading, `sensors.cable_dir_std_deg` per
+    tangent axis) and a scale error per cell (`load_cell_biases`), drawn from the run
+    seed's `LOAD_CELL_SPAWN_KEY` child after the biases."""
+
+    def __init__(self, sensors, seed: int, n: int, steps: int) -> None:
+        self.noiseless = bool(sensors.noiseless)
+        self.frac, self.dir_std = float(sensors.load_cell_std_frac), math.radians(sensors.cable_dir_std_deg)
+        self.bias = load_cell_biases(sensors, seed, n)
+        rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=LOAD_CELL_SPAWN_KEY))
+        rng.standard_normal(n)  # the biases' draws (`load_cell_biases`)
+        self.noise = rng.standard_normal((steps, n, 4))
+
+    def forces(self, k: int, force_ned: np.ndarray) -> np.ndarray:
+        """(N, 3) the cable forces NED as read at control step k from the true ones (N, 3)
+        (the tension their norm); a slack cable reads zero."""
+        if self.noiseless:
+            return np.asarray(force_ned, dtype=float)
+        out = np.zeros(np.shape(force_ned))
+        for i, T in enumerate(np.linalg.norm(force_ned, axis=1)):
+            if T > 0.0:
+                Ts, us = sense_cable_force(float(T), force_ned[i] / T, self.noise[k, i], self.frac, self.dir_std, float(self.bias[i]))
+                out[i] = max(Ts, 0.0) * us
+        return out

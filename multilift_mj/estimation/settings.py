@@ -70,6 +70,11 @@ class SensorsConfig:
     #: `team`: the hook load cell's 1σ as a fraction of its reading, every control step.
     #: Estimate (crane load links are sold as ±0.5–1 % of full scale; not read from a datasheet).
     load_cell_std_frac: float = 0.01
+    #: The hook load cell's scale-factor error 1σ, a fraction of the reading, drawn once per
+    #: cell from the run seed (`team` and the mass estimator). 0 by default: the 1 % noise
+    #: figure above taken as the cell's whole error (an estimate; a calibrated link's
+    #: calibration error is of the order of its ±0.5 % accuracy class).
+    load_cell_bias_frac: float = 0.0
     #: `team`: the hook-angle sensor's 1σ per tangent axis of the cable direction, every
     #: control step. Estimate (a two-axis hook inclinometer; cable vibration not modelled).
     cable_dir_std_deg: float = 0.1
@@ -116,6 +121,17 @@ class ModelErrorConfig:
     mass_estimator: str = "off"
     #: The estimator's memory (forgetting factor λ = 1 − control_dt / memory), s: an estimate.
     mass_rls_memory_s: float = 10.0
+    #: Where the controllers believe the payload's CG, relative to the plant's, body FRD, m:
+    #: the allocation and the formations use the attachments g_i − c (`estimation.belief`).
+    payload_cg_offset_m: tuple[float, ...] = (0.0, 0.0, 0.0)
+    #: The principal inertia the top layer believes, as a multiple of the plant's (all axes) ...
+    payload_inertia_factor: float = 1.0
+    #: ... times these per axis (x, y, z FRD).
+    payload_inertia_axis_factors: tuple[float, ...] = (1.0, 1.0, 1.0)
+    #: The unstretched cable length the controllers believe, as a multiple of the plant's.
+    cable_length_factor: float = 1.0
+    #: The cable stiffness the controllers believe, as a multiple of the plant's.
+    cable_stiffness_factor: float = 1.0
 
 
 #: The sections this module declares; absent from a scenario's dict forms while at their defaults.
@@ -123,8 +139,16 @@ SECTIONS = {"sensors": SensorsConfig, "estimation": EstimationConfig, "model_err
 
 
 def python_loop_only(sc: Any) -> bool:
-    """Whether the scenario needs the Python loop: an estimator on, or a model error (the
-    compiled loop carries neither yet; issue 29)."""
+    """Whether the scenario needs the Python loop: the `team` filter, the RLS mass estimate,
+    or a believed cable length (the compiled step's anchored formation reads the plant's
+    length, `run.compiled.loop_parts`). `payload_ins` and the other fixed beliefs (mass, CG,
+    inertia, stiffness) are numbers in the controllers' own states and run compiled."""
+    me = sc.model_error
+    return sc.estimation.mode == "team" or me.mass_estimator != "off" or me.cable_length_factor != 1.0
+
+
+def estimation_or_model_error(sc: Any) -> bool:
+    """Whether the scenario has an estimator or a `[model_error]` (its outputs are written)."""
     return sc.estimation.mode != "truth" or sc.model_error != ModelErrorConfig()
 
 
@@ -159,11 +183,18 @@ _NONNEGATIVE = (
     "accel_vrw_mps_rthr",
     "accel_bias_mg",
     "load_cell_std_frac",
+    "load_cell_bias_frac",
     "cable_dir_std_deg",
 )
 
+#: Bounds of the `[model_error]` factors: a belief off by more than 5× is no model.
+FACTOR_RANGE = (0.2, 5.0)
+#: Bounds of the believed cable length: a cable believed 20 % longer or shorter than it is
+#: is not a measurement error (a 50 m cable is measured to centimetres).
+LENGTH_FACTOR_RANGE = (0.8, 1.25)
 
-def model_error_problem(me: ModelErrorConfig) -> tuple[str, Any, str] | None:
+
+def model_error_problem(me: ModelErrorConfig, half_size_m: Any = None) -> tuple[str, Any, str] | None:
     """(key, value, why) of the first bad `[model_error]` setting, or None."""
     f = me.payload_mass_factor
     if not (math.isfinite(f) and 0.2 <= f <= 5.0):
@@ -172,13 +203,38 @@ def model_error_problem(me: ModelErrorConfig) -> tuple[str, Any, str] | None:
         return "model_error.mass_estimator", me.mass_estimator, f"must be one of {', '.join(MASS_ESTIMATORS)}"
     if not (math.isfinite(me.mass_rls_memory_s) and me.mass_rls_memory_s > 0):
         return "model_error.mass_rls_memory_s", me.mass_rls_memory_s, "must be > 0 s"
+    return belief_problem(me, half_size_m)
+
+
+def belief_problem(me: ModelErrorConfig, half_size_m: Any = None) -> tuple[str, Any, str] | None:
+    """(key, value, why) of a bad believed CG, inertia or cable; half_size_m (3,): the
+    payload box's half sizes (the believed CG must lie inside it), None: unchecked."""
+    c = me.payload_cg_offset_m
+    if len(c) != 3 or not all(math.isfinite(x) for x in c):
+        return "model_error.payload_cg_offset_m", list(c), "must be 3 finite numbers (x, y, z FRD, m)"
+    if half_size_m is not None and any(abs(x) > h for x, h in zip(c, half_size_m)):
+        return "model_error.payload_cg_offset_m", list(c), f"must lie inside the payload (|x, y, z| <= {', '.join(f'{h:g}' for h in half_size_m)} m)"
+    lo, hi = FACTOR_RANGE
+    axes = me.payload_inertia_axis_factors
+    if len(axes) != 3 or not all(math.isfinite(x) and lo <= x <= hi for x in axes):
+        return "model_error.payload_inertia_axis_factors", list(axes), f"must be 3 numbers in [{lo:g}, {hi:g}] (x, y, z)"
+    for key in ("payload_inertia_factor", "cable_stiffness_factor"):
+        v = getattr(me, key)
+        if not (math.isfinite(v) and lo <= v <= hi):
+            return f"model_error.{key}", v, f"must be in [{lo:g}, {hi:g}] (a multiple of the plant's)"
+    J = [me.payload_inertia_factor * x for x in axes]
+    if not all(lo <= x <= hi for x in J):
+        return "model_error.payload_inertia_factor", me.payload_inertia_factor, f"times payload_inertia_axis_factors must stay in [{lo:g}, {hi:g}]"
+    lo, hi = LENGTH_FACTOR_RANGE
+    if not (math.isfinite(me.cable_length_factor) and lo <= me.cable_length_factor <= hi):
+        return "model_error.cable_length_factor", me.cable_length_factor, f"must be in [{lo:g}, {hi:g}] (a multiple of the plant's)"
     return None
 
 
 def estimation_problem(sc: Any, control_dt_s: float) -> tuple[str, Any, str] | None:
     """(key, value, why) of the first bad setting of the scenario's `[sensors]`,
     `[estimation]` and `[model_error]`, or None."""
-    bad = model_error_problem(sc.model_error)
+    bad = model_error_problem(sc.model_error, 0.5 * sc.payload.size_m())
     if bad is not None:
         return bad
     sensors, est = sc.sensors, sc.estimation

@@ -90,6 +90,7 @@ class TeamState(NamedTuple):
     hv: np.ndarray  # (N, 3) measured hook velocities (valid at a fix)
     T_prev: np.ndarray  # (N,) the previous step's
     u_prev: np.ndarray  # (N, 3)
+    cell_bias: np.ndarray  # (N,) each load cell's scale error (`sensors.load_cell_biases`)
 
 
 @njit
@@ -108,7 +109,7 @@ def team_sense(ts, k, hook_pos, hook_vel, tension, force_ned):
                 d = nd - (nd @ u) * u
                 u = u + ts.dir_std * d
                 u = u / math.sqrt(u @ u)
-                T = T * (1.0 + ts.tension_frac * row[0])
+                T = T * (1.0 + ts.cell_bias[i]) * (1.0 + ts.tension_frac * row[0])
             ts.u[i] = u
         else:
             ts.u[i] = 0.0
@@ -335,9 +336,11 @@ class TeamEstimator:
     geometry, fused with the payload's rigid-body model (module docstring)."""
 
     def __init__(self, sc, seed: int, dt: float) -> None:
-        from multilift_mj.estimation.mass import believed_mass
+        from multilift_mj.estimation.belief import controller_belief
+        from multilift_mj.estimation.sensors import load_cell_biases
 
         sn, est = sc.sensors, sc.estimation
+        bel = controller_belief(sc)  # the payload and cables the filter's model believes (`[model_error]`)
         n = sc.helicopters.count
         self.dt = dt
         self.n_steps = int(round(sc.sim.duration_s / dt))
@@ -351,14 +354,14 @@ class TeamEstimator:
         P0 = np.diag(np.concatenate([self.init_std**2, [est.team_dist_init_std_mps2**2] * 3]))
         z3, zn3 = np.zeros(3), np.zeros((n, 3))
         self.team = TeamState(
-            dt, float(believed_mass(sc)), np.array(sc.payload.inertia(), dtype=float),
-            np.ascontiguousarray(sc.formation_layout().attachments, dtype=float), float(sc.cable.length_m),
-            float(sc.cable.stiffness_n_per_m()), float(sc.cable.damping(sc.payload.mass_kg)), bool(sn.noiseless),
+            dt, float(bel.mass_kg), np.array(bel.inertia_kgm2, dtype=float),
+            np.ascontiguousarray(bel.attachments, dtype=float), float(bel.cable_length_m),
+            float(bel.stiffness_n_per_m), float(sc.cable.damping(sc.payload.mass_kg)), bool(sn.noiseless),
             int(round(1.0 / (sn.gps_rate_hz * dt))), np.array([sn.gps_pos_std_m, sn.gps_pos_std_m, sn.gps_alt_std_m]),
             float(sn.gps_vel_std_mps), float(sn.load_cell_std_frac),
             rad(sn.cable_dir_std_deg), float(est.team_accel_psd), float(est.team_ang_accel_psd),
             float(est.team_dist_psd), noise, z3.copy(), z3.copy(), np.array([1.0, 0, 0, 0]), z3.copy(), z3.copy(), P0,
-            np.zeros(n), zn3.copy(), zn3.copy(), zn3.copy(), np.zeros(n), zn3.copy(),
+            np.zeros(n), zn3.copy(), zn3.copy(), zn3.copy(), np.zeros(n), zn3.copy(), load_cell_biases(sn, seed, n),
         )  # fmt: skip
         nan = lambda *shape: np.full((steps, *shape), np.nan)  # noqa: E731
         self.state = TeamRecord(self.team, nan(3), nan(3), nan(3), nan(3), nan(N_TRUTH), nan(N_TRUTH), nan(3), np.full(steps, np.nan),

@@ -6,6 +6,7 @@ Every part is built here from the resolved scenario (SPEC §2, §4), so the loop
 
 from __future__ import annotations
 
+import copy
 import math
 
 import numpy as np
@@ -96,6 +97,18 @@ def equilibrium(
     psi = np.full(n, des.euler[2])
     phi, theta, thrust = invert_thrust(f_thrust, psi)
     return InitialState(des.pos, des.euler, ref.pos, np.column_stack([phi, theta, psi]), thrust)
+
+
+def plant_equilibrium(sim, des: DesiredState, settings: AllocatorSettings) -> InitialState:
+    """The hover equilibrium of the plant's own geometry (attachments from the true CG, the
+    true cable length and stiffness; `[model_error]`): where the team would hang the load
+    before its controllers act on their belief. Solved on copies of the controllers, so
+    theirs keep the state `equilibrium` gave them (on the belief)."""
+    sc = sim.sc
+    alloc = type(sim.allocator)(sim.layout.attachments, settings)
+    ctrl = copy.deepcopy(sim.payload_ctrl)
+    return equilibrium(des, sim.wind.mean_ned, sim.aero, sim.mass, ctrl, alloc, sim.layout.attachments, sc.cable.length_m,
+                       sim.plant_k, sim.alpha)  # fmt: skip
 
 
 def command_noise_std(sc: Scenario) -> np.ndarray:

@@ -519,7 +519,7 @@ class FaultRunner:
         res = _hover(make(), wrench, (np.asarray(sim.alpha, dtype=float) * np.ones(sim.n))[keep])
         forces = np.zeros((sim.n, 3))
         forces[keep] = res.forces_body
-        r_cg = cable_geometry(forces, sim.g, sim.sc.cable.length_m, sim.k)[0]
+        r_cg = cable_geometry(forces, sim.g, sim.cable_length_m, sim.k)[0]
         sim.rcg_diff.prev[:] = r_cg
         sim.rcg_diff.rate[:] = 0.0
         sim.rcg_diff.acc[:] = 0.0

@@ -50,13 +50,14 @@ from multilift_mj.control.payload import PayloadCommand, PayloadController, Payl
 from multilift_mj.control.speed_hold import WarpState
 from multilift_mj.control.trajectory import DesiredState, make_trajectory
 from multilift_mj.estimation.estimator import make_estimator
-from multilift_mj.estimation.mass import believed_mass, make_mass_estimator
+from multilift_mj.estimation.belief import controller_belief, geometry_belief_differs
+from multilift_mj.estimation.mass import make_mass_estimator
 from multilift_mj.estimation.settings import python_loop_only
 from multilift_mj.model import ModelIndex, build_spec, model_key, set_initial_state
 from multilift_mj.physics.hooks import ForceHook
 from multilift_mj.run import ground
 from multilift_mj.run import step as st
-from multilift_mj.run.assembly import allocator_settings, command_noise_std, equilibrium, make_aero, make_wind
+from multilift_mj.run.assembly import allocator_settings, command_noise_std, equilibrium, make_aero, make_wind, plant_equilibrium
 from multilift_mj.run.compiled import (
     CompiledLoop,
     announce_compile,
@@ -129,11 +130,18 @@ class Simulation:
         #: The formation layout (`multilift_mj.layout`): attachments (N, 3) FRD and the
         #: per-cable commanded angles (N,) rad (all cable.angle_deg for the plain ring).
         self.layout = sc.formation_layout()
-        self.g = self.layout.attachments.copy()
-        self.k = sc.cable.stiffness_n_per_m()
+        #: What the controllers believe (`[model_error]`, `estimation.belief`); the plant
+        #: (the model, the force hook) is built from the truth: self.layout, plant_k, c, mass, J.
+        self.belief = controller_belief(sc, self.layout.attachments)
+        #: The controllers' attachments (from the believed CG), cable length and stiffness.
+        self.g = self.belief.attachments.copy()
+        self.cable_length_m = self.belief.cable_length_m
+        self.k = self.belief.stiffness_n_per_m
+        self.plant_k = sc.cable.stiffness_n_per_m()
         self.c = sc.cable.damping(sc.payload.mass_kg)
         self.mass = sc.payload.mass_kg
         self.J = sc.payload.inertia()
+        self._belief_loop(sc)
         self.alpha = self.layout.angles_rad.copy()
         self.dt_c = sc.sim.control_dt_s
         self.n_sub = sc.n_substeps
@@ -151,18 +159,22 @@ class Simulation:
         # the li2014 gains: its design rule (control/li2014_design.py)
         li = design_gains(sc.control.li2014_bottom_separation, sc.control.li2014_top_separation)
         self.incremental = IncrementalInversion(self.n, li.incremental, max_tilt_deg=sc.control.heli_max_tilt_deg)
-        self.li_formation = MeasuredFormation(self.g, sc.cable.length_m, self.k, self.dt_c)
+        self.li_formation = MeasuredFormation(self.g, self.cable_length_m, self.k, self.dt_c)
+        bel = self.belief
         if self.li2014:
             top_cfg = dataclasses.replace(sc.control, **li.control_overrides())
-            self.payload_ctrl = PayloadController(believed_mass(sc), self.J, top_cfg, self.dt_c)
+            self.payload_ctrl = PayloadController(bel.mass_kg, bel.inertia_kgm2, top_cfg, self.dt_c)
             self.allocator = ConeAllocator(self.g, settings)
             self.heli_ctrl = self.incremental
         else:
-            self.payload_ctrl = PayloadController(believed_mass(sc), self.J, sc.control, self.dt_c)
+            self.payload_ctrl = PayloadController(bel.mass_kg, bel.inertia_kgm2, sc.control, self.dt_c)
             self.allocator = CableForceAllocator(self.g, settings)
             self.heli_ctrl = self.inversion
-        self.init = equilibrium(self.trajectory.sample(0.0), self.wind.mean_ned, self.aero, self.mass, self.payload_ctrl,
-                                self.allocator, self.g, sc.cable.length_m, self.k, self.alpha)  # fmt: skip
+        des0 = self.trajectory.sample(0.0)
+        self.init = equilibrium(des0, self.wind.mean_ned, self.aero, self.mass, self.payload_ctrl,
+                                self.allocator, self.g, self.cable_length_m, self.k, self.alpha)  # fmt: skip
+        if geometry_belief_differs(sc):  # the plant starts in its own equilibrium, not the believed one
+            self.init = plant_equilibrium(self, des0, settings)
         #: The ground phases (issue 30: `run.ground`), None without `[ground]`.
         self.ground = ground.GroundPhases(self) if sc.ground.enabled else None
         if self.ground is not None:
@@ -174,7 +186,7 @@ class Simulation:
         else:
             self._build_model(sc, key)
         mujoco.mj_resetDataKeyframe(self.model, self.data, 0)
-        self.hook = ForceHook(self.model, self.idx, sc.cable.length_m, self.k, self.c, self.aero, heli_drag=True)
+        self.hook = ForceHook(self.model, self.idx, sc.cable.length_m, self.plant_k, self.c, self.aero, heli_drag=True)
         self.heading = np.full(self.n, self.init.heli_euler[0, 2])
         tau = sc.control.formation_rate_tau_s
         self.rcg_diff = FilteredDerivative((self.n, 3), self.dt_c, tau) if tau > 0 and not self.li2014 else None
@@ -197,7 +209,17 @@ class Simulation:
         self.faults = FaultRunner(self) if sc.faults else None
         #: The payload's estimator (`estimation.mode`; None: the controllers read the truth).
         self.estimator = make_estimator(sc, self.seed, self.dt_c)
-        self.mass_estimator = make_mass_estimator(sc, self.dt_c)  # `[model_error]`: None when off
+        self.mass_estimator = make_mass_estimator(sc, self.dt_c, self.seed, self.estimator)  # `[model_error]`: None when off
+
+    def _belief_loop(self, sc: Scenario) -> None:
+        """A believed cable length flies in the Python loop: the compiled step's anchored
+        formation reads the plant's length (`run.compiled.loop_parts`); `loop` as asked otherwise."""
+        asked = self.__dict__.setdefault("loop_asked", self.loop)
+        self.loop = asked
+        if sc.model_error.cable_length_factor != 1.0:
+            if asked == "compiled":
+                raise RuntimeError("model_error.cable_length_factor runs in the Python loop only (for now)")
+            self.loop = "python"
 
     def _build_model(self, sc: Scenario, key: tuple) -> None:
         self.spec = build_spec(sc, self.init)
@@ -274,7 +296,7 @@ class Simulation:
             ref = self.li_formation.update(res.forces_body, p.pos, p.vel, p.R, p.omega, cmd.acc_ned, cmd.omega_dot_body)
             ref_p, ref_v, ref_a, r_cg = ref.pos, ref.vel, ref.acc, ref.r_cg_body
         else:
-            r_cg = cable_geometry(res.forces_body, self.g, self.sc.cable.length_m, self.k)[0]
+            r_cg = cable_geometry(res.forces_body, self.g, self.cable_length_m, self.k)[0]
             rate, racc = self.formation_rates(r_cg)
             ref_p, ref_v, ref_a = st.formation_references(self.desired_frame, r_cg, des.pos, des.vel, des.acc, des.euler, des.euler_rate,
                                                           des.euler_acc, R_frame, p.pos, p.vel, p.omega, cmd.acc_ned, cmd.omega_dot_body, rate, racc)  # fmt: skip

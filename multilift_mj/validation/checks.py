@@ -195,7 +195,7 @@ def check_derivatives(
             continue
         sim = Simulation(sc)
         m, d, idx = sim.model, sim.data, sim.idx
-        hook = ForceHook(m, idx, sc.cable.length_m, sim.k, sim.c, sim.aero, heli_drag=True)
+        hook = ForceHook(m, idx, sc.cable.length_m, sim.plant_k, sim.c, sim.aero, heli_drag=True)
         p = ref.ReferenceParams.from_scenario(sc, aero=sim.aero, heli_drag=True)
         if reference_change is not None:
             p = reference_change(p)
@@ -525,7 +525,7 @@ def check_energy(duration_s: float, dt: float = 0.005) -> dict[str, Any]:
     _prepare_rk4(m, idx, dt)
     m.opt.gravity[:] = 0.0
     m.opt.enableflags |= mujoco.mjtEnableBit.mjENBL_ENERGY
-    hook = ForceHook(m, idx, sc.cable.length_m, sim.k, 0.0, None, heli_drag=False)
+    hook = ForceHook(m, idx, sc.cable.length_m, sim.plant_k, 0.0, None, heli_drag=False)
     mujoco.mj_resetData(m, d)
     set_mujoco_state(m, d, idx, x0, cmd)
     e_mj, e_mj_own = [], []
