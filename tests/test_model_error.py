@@ -108,13 +108,34 @@ def test_a_belief_flies_what_it_believes():
     stretch T/k (≈ 0.6 m on the hover's cables), and the payload then sags (the real cables
     stretch what the belief left out) until the position loop recovers it."""
     exact = Simulation(_hover(2.0), loop="python").run().timeseries
+    summaries = {}
     for over in (CG, INERTIA, STIFF, LENGTH):
-        ts = Simulation(_hover(2.0, **over), loop="python").run().timeseries
-        assert not np.array_equal(ts["heli_pos_des"][1:], exact["heli_pos_des"][1:]), over
+        r = Simulation(_hover(2.0, **over), loop="python").run()
+        assert not np.array_equal(r.timeseries["heli_pos_des"][1:], exact["heli_pos_des"][1:]), over
+        summaries.update(r.summary["estimation"]["model_error"])
+    assert summaries["believed_cg_offset_m"] == [0.05, -0.04, 0.1]
+    assert summaries["believed_inertia_kgm2"] == pytest.approx(np.array(summaries["plant_inertia_kgm2"]) * [1.5, 1.2, 1.8], rel=1e-15)
+    assert summaries["believed_cable_length_m"] == 51.0 and summaries["plant_cable_length_m"] == 50.0
+    assert summaries["believed_cable_stiffness_n_per_m"] == pytest.approx(0.8 * summaries["plant_cable_stiffness_n_per_m"], rel=1e-15)
     soft = Simulation(_hover(2.0, **{"model_error.cable_stiffness_factor": 2.0}), loop="python").run().timeseries
     spread = lambda ts: np.linalg.norm(ts["heli_pos_des"][1] - ts["payload_pos"][1], axis=1)  # noqa: E731
     assert np.all((spread(exact) - spread(soft) > 0.25) & (spread(exact) - spread(soft) < 0.4))
     assert soft["payload_pos"][-1, 2] > exact["payload_pos"][-1, 2] + 0.05  # NED: lower
+
+
+@pytest.mark.skipif(not native.AVAILABLE, reason="numba not available")
+def test_fixed_beliefs_through_a_cable_break_compiled_equal_to_the_python_loop():
+    """The fault's re-allocation over the cables left uses the believed attachments too
+    (`run.faults`: `Simulation.g`), in both loops alike."""
+    sc = load_scenario("fault_cable_break_4heli", {"sim.duration_s": 40.0, **CG, **STIFF, **INERTIA})
+    _same_run(Simulation(sc, loop="compiled").run(), Simulation(sc, loop="python").run())
+
+
+def test_a_cable_length_belief_falls_back_to_the_python_loop_and_a_reset_restores_it():
+    sim = Simulation(_hover(1.0, **LENGTH))
+    assert sim.loop == "python" and not sim.uses_compiled_loop()
+    sim.reset(scenario=_hover(1.0))
+    assert sim.loop == "auto" and sim.uses_compiled_loop() is (native.AVAILABLE and sim.hook.native)
 
 
 @pytest.mark.skipif(not native.AVAILABLE, reason="numba not available")
@@ -171,6 +192,21 @@ def test_rls_on_noisy_load_cells_within_2_percent_after_30_s():
     est = MassEstimator(1600.0, 10.0, sim.dt_c, 3, sim.mass_estimator.cells)
     f = np.tile([0.0, 0.0, -5000.0], (4, 1))
     assert not np.array_equal(est.read_forces(1, f), f)
+
+
+def test_rls_in_team_mode_reads_the_team_filters_load_cells():
+    """One sensor, one reading: with `team` the mass estimator reads the load cells and hook
+    angles the team filter read at the same step (noise and scale error), not the exact forces."""
+    over = {"estimation.mode": "team", "model_error.mass_estimator": "rls", "sensors.load_cell_bias_frac": 0.01}
+    sim = Simulation(_hover(0.5, **over), loop="python")
+    assert sim.mass_estimator.cells is sim.estimator
+    sim.run()
+    ts = sim.estimator.team
+    np.testing.assert_array_equal(ts.cell_bias, LoadCells(sim.sc.sensors, sim.seed, 4, 1).bias)
+    exact = sim.observe().cable_force_ned
+    read = sim.mass_estimator.read_forces(sim.mass_estimator.last_step, exact)
+    np.testing.assert_array_equal(read, ts.T[:, None] * ts.u)
+    assert 0 < np.abs(np.linalg.norm(read, axis=1) / np.linalg.norm(exact, axis=1) - 1).max() < 0.08
 
 
 @pytest.mark.parametrize("key, value, words", [

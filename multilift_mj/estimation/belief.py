@@ -85,3 +85,20 @@ def geometry_belief_differs(sc) -> bool:
     the plant's: the run then starts from the plant's equilibrium, not the believed one."""
     me = sc.model_error
     return any(me.payload_cg_offset_m) or me.cable_length_factor != 1.0 or me.cable_stiffness_factor != 1.0
+
+
+def belief_summary(sc) -> dict:
+    """The plant's and the believed numbers of each belief that differs (the CG, inertia,
+    cable length and stiffness; the mass is `mass.mass_summary`'s), for summary.json."""
+    me, out = sc.model_error, {}
+    if any(me.payload_cg_offset_m):
+        out["believed_cg_offset_m"] = [float(x) for x in me.payload_cg_offset_m]
+    if me.payload_inertia_factor != 1.0 or tuple(me.payload_inertia_axis_factors) != (1.0, 1.0, 1.0):
+        out["plant_inertia_kgm2"] = [float(x) for x in sc.payload.inertia()]
+        out["believed_inertia_kgm2"] = [float(x) for x in believed_inertia(sc)]
+    L, k = believed_cable(sc)
+    if me.cable_length_factor != 1.0:
+        out["plant_cable_length_m"], out["believed_cable_length_m"] = float(sc.cable.length_m), float(L)
+    if me.cable_stiffness_factor != 1.0:
+        out["plant_cable_stiffness_n_per_m"], out["believed_cable_stiffness_n_per_m"] = float(sc.cable.stiffness_n_per_m()), float(k)
+    return out

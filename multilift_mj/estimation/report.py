@@ -15,7 +15,8 @@ Time series (rows = the recorder's samples; new keys only, SPEC §5's fixed keys
 
 Summary (`estimation`): RMS and peak position, velocity and attitude errors, the mean
 NEES and the fraction of samples inside the two-sided 95 % χ²(15) interval of one run;
-with a `[model_error]`, its `model_error` figures (`mass.mass_summary`).
+with a `[model_error]`, its `model_error` figures (`mass.mass_summary`, and the plant's and
+believed numbers of each other belief, `belief.belief_summary`).
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from typing import Any
 import numpy as np
 from scipy.stats import chi2
 
+from multilift_mj.estimation.belief import belief_summary
 from multilift_mj.estimation.mass import mass_summary
 from multilift_mj.estimation.settings import ModelErrorConfig, estimation_or_model_error
 
@@ -59,7 +61,7 @@ def estimation_outputs(sim: Any, every: int) -> tuple[dict[str, np.ndarray], dic
         rows = recorded_steps(last, every) if last >= 0 else np.zeros(0, dtype=np.int64)
         if mass is not None:
             ts["est_payload_mass"] = mass.mass[rows]
-        summary["model_error"] = mass_summary(sc, mass, rows, rows * sim.dt_c)
+        summary["model_error"] = {**mass_summary(sc, mass, rows, rows * sim.dt_c), **belief_summary(sc)}
     return ts, summary
 
 

@@ -82,11 +82,11 @@ def moment_response(
         ts = sim.run().timeseries
         t = ts["t"]
         R = frames.euler_to_dcm(ts["payload_euler"])
-        att = ts["payload_pos"][:, None, :] + np.einsum("kij,nj->kni", R, sim.g)
+        att = ts["payload_pos"][:, None, :] + np.einsum("kij,nj->kni", R, sim.layout.attachments)  # the plant's
         u = ts["heli_pos"] - att
         u /= np.linalg.norm(u, axis=2, keepdims=True)
         f_body = np.einsum("kji,knj->kni", R, ts["tension"][:, :, None] * u)
-        m = cross_rows(np.broadcast_to(sim.g, f_body.shape), f_body).sum(axis=1)[:, k]
+        m = cross_rows(np.broadcast_to(sim.layout.attachments, f_body.shape), f_body).sum(axis=1)[:, k]
         sel = t >= settle
         x = m[sel] - m[sel].mean()
         c = (x * np.exp(-1j * w * t[sel])).mean() * 2j  # complex amplitude relative to sin(ωt)
