@@ -19,6 +19,7 @@ from multilift_mj.control.formation import helicopter_reference
 from multilift_mj.control.helicopter import drag_ned, invert_thrust
 from multilift_mj.control.payload import PayloadController
 from multilift_mj.control.trajectory import DesiredState
+from multilift_mj.estimation.belief import geometry_belief_differs
 from multilift_mj.model import InitialState
 from multilift_mj.physics.aero import ContainerAero
 from multilift_mj.physics.wind import WindModel
@@ -97,6 +98,17 @@ def equilibrium(
     psi = np.full(n, des.euler[2])
     phi, theta, thrust = invert_thrust(f_thrust, psi)
     return InitialState(des.pos, des.euler, ref.pos, np.column_stack([phi, theta, psi]), thrust)
+
+
+def initial_state(sim, settings: AllocatorSettings) -> InitialState:
+    """The start of a run: the hover equilibrium at the trajectory's start, which settles the
+    controllers' allocator and preloads their integrators on their belief; where the
+    believed cable geometry differs from the plant's (`[model_error]`), the plant's own
+    equilibrium (`plant_equilibrium`) is where the helicopters start."""
+    des = sim.trajectory.sample(0.0)
+    init = equilibrium(des, sim.wind.mean_ned, sim.aero, sim.mass, sim.payload_ctrl, sim.allocator, sim.g, sim.cable_length_m,
+                       sim.k, sim.alpha)  # fmt: skip
+    return plant_equilibrium(sim, des, settings) if geometry_belief_differs(sim.sc) else init
 
 
 def plant_equilibrium(sim, des: DesiredState, settings: AllocatorSettings) -> InitialState:

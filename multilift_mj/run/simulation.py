@@ -50,14 +50,14 @@ from multilift_mj.control.payload import PayloadCommand, PayloadController, Payl
 from multilift_mj.control.speed_hold import WarpState
 from multilift_mj.control.trajectory import DesiredState, make_trajectory
 from multilift_mj.estimation.estimator import make_estimator
-from multilift_mj.estimation.belief import controller_belief, geometry_belief_differs
+from multilift_mj.estimation.belief import controller_belief
 from multilift_mj.estimation.mass import make_mass_estimator
 from multilift_mj.estimation.settings import python_loop_only
 from multilift_mj.model import ModelIndex, build_spec, model_key, set_initial_state
 from multilift_mj.physics.hooks import ForceHook
 from multilift_mj.run import ground
 from multilift_mj.run import step as st
-from multilift_mj.run.assembly import allocator_settings, command_noise_std, equilibrium, make_aero, make_wind, plant_equilibrium
+from multilift_mj.run.assembly import allocator_settings, command_noise_std, initial_state, make_aero, make_wind
 from multilift_mj.run.compiled import (
     CompiledLoop,
     announce_compile,
@@ -130,18 +130,10 @@ class Simulation:
         #: The formation layout (`multilift_mj.layout`): attachments (N, 3) FRD and the
         #: per-cable commanded angles (N,) rad (all cable.angle_deg for the plain ring).
         self.layout = sc.formation_layout()
-        #: What the controllers believe (`[model_error]`, `estimation.belief`); the plant
-        #: (the model, the force hook) is built from the truth: self.layout, plant_k, c, mass, J.
-        self.belief = controller_belief(sc, self.layout.attachments)
-        #: The controllers' attachments (from the believed CG), cable length and stiffness.
-        self.g = self.belief.attachments.copy()
-        self.cable_length_m = self.belief.cable_length_m
-        self.k = self.belief.stiffness_n_per_m
-        self.plant_k = sc.cable.stiffness_n_per_m()
+        self._take_belief(sc)  # the controllers': belief, g, cable_length_m, k; the plant's: layout, plant_k, c, mass, J
         self.c = sc.cable.damping(sc.payload.mass_kg)
         self.mass = sc.payload.mass_kg
         self.J = sc.payload.inertia()
-        self._belief_loop(sc)
         self.alpha = self.layout.angles_rad.copy()
         self.dt_c = sc.sim.control_dt_s
         self.n_sub = sc.n_substeps
@@ -170,11 +162,7 @@ class Simulation:
             self.payload_ctrl = PayloadController(bel.mass_kg, bel.inertia_kgm2, sc.control, self.dt_c)
             self.allocator = CableForceAllocator(self.g, settings)
             self.heli_ctrl = self.inversion
-        des0 = self.trajectory.sample(0.0)
-        self.init = equilibrium(des0, self.wind.mean_ned, self.aero, self.mass, self.payload_ctrl,
-                                self.allocator, self.g, self.cable_length_m, self.k, self.alpha)  # fmt: skip
-        if geometry_belief_differs(sc):  # the plant starts in its own equilibrium, not the believed one
-            self.init = plant_equilibrium(self, des0, settings)
+        self.init = initial_state(self, settings)  # the plant's equilibrium; the controllers settled on their belief
         #: The ground phases (issue 30: `run.ground`), None without `[ground]`.
         self.ground = ground.GroundPhases(self) if sc.ground.enabled else None
         if self.ground is not None:
@@ -211,9 +199,18 @@ class Simulation:
         self.estimator = make_estimator(sc, self.seed, self.dt_c)
         self.mass_estimator = make_mass_estimator(sc, self.dt_c, self.seed, self.estimator)  # `[model_error]`: None when off
 
-    def _belief_loop(self, sc: Scenario) -> None:
-        """A believed cable length flies in the Python loop: the compiled step's anchored
-        formation reads the plant's length (`run.compiled.loop_parts`); `loop` as asked otherwise."""
+    def _take_belief(self, sc: Scenario) -> None:
+        """What the controllers believe (`[model_error]`, `estimation.belief`): `belief`, and
+        the attachments from the believed CG `g`, the cable length and stiffness `k` that the
+        allocation and formations use; the plant (the model, the force hook) keeps the truth
+        (`layout`, `plant_k`). A believed cable length flies in the Python loop: the compiled
+        step's anchored formation reads the plant's length (`run.compiled.loop_parts`)."""
+        #: The controllers' model of the payload and cables (`estimation.belief.Belief`).
+        self.belief = controller_belief(sc, self.layout.attachments)
+        self.g = self.belief.attachments.copy()
+        self.cable_length_m = self.belief.cable_length_m
+        self.k = self.belief.stiffness_n_per_m
+        self.plant_k = sc.cable.stiffness_n_per_m()
         asked = self.__dict__.setdefault("loop_asked", self.loop)
         self.loop = asked
         if sc.model_error.cable_length_factor != 1.0:
