@@ -131,11 +131,12 @@ def test_fixed_beliefs_through_a_cable_break_compiled_equal_to_the_python_loop()
     _same_run(Simulation(sc, loop="compiled").run(), Simulation(sc, loop="python").run())
 
 
-def test_a_cable_length_belief_falls_back_to_the_python_loop_and_a_reset_restores_it():
-    sim = Simulation(_hover(1.0, **LENGTH))
-    assert sim.loop == "python" and not sim.uses_compiled_loop()
-    sim.reset(scenario=_hover(1.0))
-    assert sim.loop == "auto" and sim.uses_compiled_loop() is (native.AVAILABLE and sim.hook.native)
+@pytest.mark.skipif(not native.AVAILABLE, reason="numba not available")
+def test_a_cable_length_belief_flies_compiled_equal_to_the_python_loop():
+    """The believed length is the compiled formation's too (`loop_parts`: `sim.cable_length_m`)."""
+    sc = _hover(2.0, **LENGTH)
+    assert not python_loop_only(sc) and Simulation(sc).uses_compiled_loop()
+    _same_run(Simulation(sc, loop="compiled").run(), Simulation(sc, loop="python").run())
 
 
 @pytest.mark.skipif(not native.AVAILABLE, reason="numba not available")
@@ -143,8 +144,7 @@ def test_a_cable_length_belief_falls_back_to_the_python_loop_and_a_reset_restore
 def test_fixed_beliefs_fly_compiled_equal_to_the_python_loop(design):
     """CG, inertia, stiffness and mass beliefs are numbers in the controllers' own states
     (`run.compiled.loop_parts` reads them there): the compiled loop flies them, bit for bit
-    the Python loop's run (40 s of the transport: the climb and the turn onto the track);
-    a believed cable length stays in the Python loop."""
+    the Python loop's run (40 s of the transport: the climb and the turn onto the track)."""
     over = {**CG, **INERTIA, **STIFF, "model_error.payload_mass_factor": 0.9, "control.design": design}
     sc = load_scenario("transport_4heli", {"sim.duration_s": 40.0, **over})
     assert not python_loop_only(sc)
@@ -155,10 +155,6 @@ def test_fixed_beliefs_fly_compiled_equal_to_the_python_loop(design):
     _same_run(a, b)
     exact = Simulation(load_scenario("transport_4heli", {"sim.duration_s": 40.0, "control.design": design}), loop="compiled").run()
     assert not np.array_equal(a.timeseries["payload_pos"], exact.timeseries["payload_pos"])
-    length = load_scenario("transport_4heli", {"sim.duration_s": 1.0, **LENGTH})
-    assert python_loop_only(length) and not Simulation(length).uses_compiled_loop()
-    with pytest.raises(RuntimeError, match="cable_length_factor"):
-        Simulation(length, loop="compiled")
 
 
 def test_load_cells_read_noise_and_scale_error_from_the_run_seed():

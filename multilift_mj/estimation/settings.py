@@ -144,7 +144,7 @@ def python_loop_only(sc: Any) -> bool:
     length, `run.compiled.loop_parts`). `payload_ins` and the other fixed beliefs (mass, CG,
     inertia, stiffness) are numbers in the controllers' own states and run compiled."""
     me = sc.model_error
-    return sc.estimation.mode == "team" or me.mass_estimator != "off" or me.cable_length_factor != 1.0
+    return sc.estimation.mode == "team" or me.mass_estimator != "off"
 
 
 def estimation_or_model_error(sc: Any) -> bool:

@@ -217,7 +217,7 @@ def loop_parts(sim: "Simulation", rec: "Recorder") -> LoopParts:
                  sim.thrust_actadr, d.sensordata, touch_address(m))  # fmt: skip
     s = sc.stability
     step = StepState(sim.desired_frame, sim.measured_feedforward, bool(sim.noise_on), sim.noise_std, float(s.max_pos_err_m),
-                     float(s.max_att_err_deg), sim.g, float(sc.cable.length_m), float(sim.k), sim.heading,
+                     float(s.max_att_err_deg), sim.g, float(sim.cable_length_m), float(sim.k), sim.heading,
                      sim.hook_wind_heli_ned, sim.cmd_force_ned, sim.has_cmd_force)  # fmt: skip
     if sim.li2014:
         soft, cone = sim.allocator.soft, sim.allocator.kernel_state()

@@ -145,7 +145,7 @@ class GroundPhases:
         params = np.zeros(gp.N_PARAMS)
         params[[gp.P_SLACK, gp.P_CLIMB, gp.P_RATE, gp.P_UNLOAD]] = g.slack_m, g.take_up_climb_mps, g.take_up_rate_per_s, g.unload_rate_per_s
         params[[gp.P_T_TAKEUP, gp.P_WEIGHT, gp.P_LIFT_FRAC, gp.P_TD_FRAC]] = g.hookup_s, weight, g.liftoff_force_fraction, g.touchdown_force_fraction
-        params[[gp.P_T_DESCENT, gp.P_DT, gp.P_L, gp.P_K]] = traj.t_descent, sim.dt_c, sc.cable.length_m, sim.k
+        params[[gp.P_T_DESCENT, gp.P_DT, gp.P_L, gp.P_K]] = traj.t_descent, sim.dt_c, sim.cable_length_m, sim.k
         anchor = np.concatenate([traj.rest_pos, traj.rest_euler])
         self.state = gp.phase_state(params, share, anchor, weight)  # resting with slack cables: the contact carries the weight
         self.weight = weight

@@ -49,8 +49,8 @@ from multilift_mj.control.li2014_formation import MeasuredFormation
 from multilift_mj.control.payload import PayloadCommand, PayloadController, PayloadState
 from multilift_mj.control.speed_hold import WarpState
 from multilift_mj.control.trajectory import DesiredState, make_trajectory
-from multilift_mj.estimation.estimator import make_estimator
 from multilift_mj.estimation.belief import controller_belief
+from multilift_mj.estimation.estimator import make_estimator
 from multilift_mj.estimation.mass import make_mass_estimator
 from multilift_mj.estimation.settings import python_loop_only
 from multilift_mj.model import ModelIndex, build_spec, model_key, set_initial_state
@@ -203,20 +203,13 @@ class Simulation:
         """What the controllers believe (`[model_error]`, `estimation.belief`): `belief`, and
         the attachments from the believed CG `g`, the cable length and stiffness `k` that the
         allocation and formations use; the plant (the model, the force hook) keeps the truth
-        (`layout`, `plant_k`). A believed cable length flies in the Python loop: the compiled
-        step's anchored formation reads the plant's length (`run.compiled.loop_parts`)."""
+        (`layout`, `plant_k`); both loops fly every belief."""
         #: The controllers' model of the payload and cables (`estimation.belief.Belief`).
         self.belief = controller_belief(sc, self.layout.attachments)
         self.g = self.belief.attachments.copy()
         self.cable_length_m = self.belief.cable_length_m
         self.k = self.belief.stiffness_n_per_m
         self.plant_k = sc.cable.stiffness_n_per_m()
-        asked = self.__dict__.setdefault("loop_asked", self.loop)
-        self.loop = asked
-        if sc.model_error.cable_length_factor != 1.0:
-            if asked == "compiled":
-                raise RuntimeError("model_error.cable_length_factor runs in the Python loop only (for now)")
-            self.loop = "python"
 
     def _build_model(self, sc: Scenario, key: tuple) -> None:
         self.spec = build_spec(sc, self.init)
