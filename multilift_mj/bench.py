@@ -20,6 +20,9 @@ all the time (44 m): the allocator's certified active-set path.
 Reinforcement learning (`rl_bench`): `rl_steps_per_s` is one Gymnasium environment
 (``hover_mc_cable_angle`` at the wrench layer, uniform random residuals, resets
 included) stepping through the compiled step (`run.handoff.SteppedLoop`);
+`rl_vector_steps_per_s` the vector environment (`gym.vector`: ``rl_vector_envs`` = 16
+copies stepped in one compiled call per step, aggregate), against ``hover_compiled_step_us``
+(`multilift run`'s compiled step on the same hover: the target is 1/1.5 of 1/that);
 `rl_python_steps_per_s` the same environment with ``sim.compiled_loop = false`` (the
 readable Python step, what every environment ran before). `li2014_realtime_factor` is
 transport_4heli flown by the `li2014` design, beside `realtime_factor` (anchored).
@@ -173,6 +176,10 @@ def sweep_bench(runs: int = 140, workers: int = 2, quick: bool = False, baseline
     }
 
 
+#: Copies of the vector environment's figure (the issue's K).
+VECTOR_ENVS = 16
+
+
 def _rl_steps_per_s(steps: int, compiled: bool) -> float:
     """Control steps per second of one Gymnasium environment on random residuals."""
     from multilift_mj.gym import MultiliftEnv
@@ -195,13 +202,40 @@ def _rl_steps_per_s(steps: int, compiled: bool) -> float:
         env.close()
 
 
+def _rl_vector_steps_per_s(steps: int, num_envs: int = VECTOR_ENVS) -> float:
+    """Aggregate control steps per second of `gym.vector.MultiliftVectorEnv` (K copies in one
+    compiled call) on random residuals, next-step autoresets included."""
+    from multilift_mj.gym.vector import MultiliftVectorEnv
+
+    env = MultiliftVectorEnv(num_envs, "hover_mc_cable_angle", seed=0)
+    rng = np.random.default_rng(0)
+    actions = rng.uniform(-0.2, 0.2, (steps, *env.action_space.shape))
+    try:
+        env.reset(seed=0)
+        for a in actions[:50]:  # warm-up: the kernels load (or compile) once
+            env.step(a)
+        env.reset(seed=1)
+        t0 = time.perf_counter()
+        for a in actions:
+            env.step(a)
+        return steps * num_envs / (time.perf_counter() - t0)
+    finally:
+        env.close()
+
+
 def rl_bench(quick: bool = False) -> dict[str, float]:
     """The reinforcement-learning figures of the module docstring."""
     steps = 3000 if quick else 20000
     li = load_scenario("transport_4heli").replace(**{"control.design": "li2014", "sim.duration_s": 30.0 if quick else 120.0})
     _e2e(li.replace(**{"sim.duration_s": 1.0}))
     sim_s, wall = _e2e(li)
+    hover = load_scenario("hover_mc_cable_angle").replace(**{"sim.duration_s": 30.0 if quick else 120.0})
+    _e2e(hover.replace(**{"sim.duration_s": 1.0}))
+    hover_s, hover_wall = _e2e(hover)
     return {
+        "rl_vector_steps_per_s": _rl_vector_steps_per_s(200 if quick else 1500),
+        "rl_vector_envs": VECTOR_ENVS,
+        "hover_compiled_step_us": hover_wall / (hover_s / hover.sim.control_dt_s) * 1e6,
         "rl_steps_per_s": _rl_steps_per_s(steps, compiled=True),
         "rl_python_steps_per_s": _rl_steps_per_s(max(steps // 10, 1000), compiled=False),
         "li2014_realtime_factor": sim_s / wall,
@@ -323,6 +357,7 @@ def run_bench(repeats: int = 3, quick: bool = False, sweep_runs: int = 1400, wor
             "allocation_us_median<=30": alloc_us <= 30.0,
             "per_n_no_worse_than_linear": all(v["cost_vs_linear_from_3"] <= 1.0 for v in per_n.values()),
             "rl_steps_per_s>=10x_python": rl["rl_steps_per_s"] >= 10.0 * rl["rl_python_steps_per_s"],
+            "rl_vector_within_1.5x_of_K_compiled_steps": rl["rl_vector_steps_per_s"] * rl["hover_compiled_step_us"] * 1e-6 >= 1 / 1.5,
             "li2014_realtime_factor>=0.8x_anchored": rl["li2014_realtime_factor"] >= 0.8 * realtime,
             "estimation_realtime_factor>=0.7x_truth": feat["estimation_realtime_factor"] >= 0.7 * realtime,
             "ground_realtime_factor>=0.5x_contact_free": feat["ground_realtime_factor"] >= 0.5 * realtime,
