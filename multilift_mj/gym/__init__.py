@@ -51,8 +51,11 @@ a generator seeded by the last s (before any seed: ``sim.seed``, then draws), so
 s + 1, …) never replay each other. ``info["episode_seed"]`` is the seed flown. Resets keep
 the MuJoCo model (`Simulation.reset`): an episode costs only its steps.
 
-Vector environments: ``gymnasium.vector.SyncVectorEnv`` / ``AsyncVectorEnv`` of
-``lambda: MultiliftEnv(...)`` (or ``gymnasium.make_vec(id, n, vectorization_mode=...)``).
+Vector environments: `multilift_mj.gym.vector.MultiliftVectorEnv` (``gymnasium.make_vec(id,
+K, vectorization_mode="vector_entry_point")``) steps K copies of the ``wrench`` layer in one
+compiled call per step, equal to K `MultiliftEnv`s step by step (``features``
+observations); other layers and ``dict`` observations: ``gymnasium.vector.SyncVectorEnv`` /
+``AsyncVectorEnv`` of ``lambda: MultiliftEnv(...)``.
 """
 
 from __future__ import annotations
@@ -60,8 +63,9 @@ from __future__ import annotations
 from multilift_mj.gym.registration import ENV_IDS, register_envs
 from multilift_mj.lazy import lazy_exports
 
-__getattr__, __dir__ = lazy_exports(__name__, {"MultiliftEnv": "core", "EpisodeSeeds": "residual", "ResidualStepper": "residual"}, globals())
+__getattr__, __dir__ = lazy_exports(__name__, {"MultiliftEnv": "core", "MultiliftVectorEnv": "vector", "EpisodeSeeds": "residual",
+                                                "ResidualStepper": "residual"}, globals())
 
 register_envs()
 
-__all__ = ["ENV_IDS", "EpisodeSeeds", "MultiliftEnv", "ResidualStepper", "register_envs"]
+__all__ = ["ENV_IDS", "EpisodeSeeds", "MultiliftEnv", "MultiliftVectorEnv", "ResidualStepper", "register_envs"]

@@ -166,6 +166,9 @@ class MultiliftVectorEnv(gymnasium.vector.VectorEnv):
         self._obs = np.zeros((K, d), np.float32)
         self._holders: Any = None
         self._held_objs: list = []
+        self._steppers: list = [None] * K  # each copy's SteppedLoop while it is stepped fast
+        self._seeds = np.zeros(K, np.int64)
+        self._sims = [env.task._sim for env in self.envs]  # one Simulation per copy, kept across episodes
 
     # --- Gymnasium's VectorEnv ---------------------------------------------------------------
     def reset(self, *, seed: int | Sequence[int | None] | None = None,
@@ -194,27 +197,27 @@ class MultiliftVectorEnv(gymnasium.vector.VectorEnv):
         K = self.num_envs
         rewards, slack = np.zeros(K), np.zeros(K, np.int64)
         terminated, truncated = np.zeros(K, bool), np.zeros(K, bool)
-        codes = np.full(K, SKIP, np.int64)
-        for k in range(K):
-            mode = self._mode[k]
-            if mode == ENDED:  # next-step autoreset
+        fast = self._mode == FAST
+        for k in np.flatnonzero(~fast):
+            if self._mode[k] == ENDED:  # next-step autoreset
                 self._obs[k] = self._reset_copy(k, None)
-            elif mode == PYTHON:
+            else:  # PYTHON: the copy's own step
                 o, r, te, tr, _ = self.envs[k].step(a[k])
                 self._obs[k], rewards[k], terminated[k], truncated[k] = o, r, te, tr
                 self._after_python_step(k, te or tr)
-            else:
-                codes[k] = 0
-                stepper = self._stepper(k)
-                stepper.istate[I_REC_K] = stepper.rec.k
-        fast = np.flatnonzero(codes == 0)
-        if fast.size:
+        if fast.any():
+            codes = np.where(fast, 0, SKIP)
             ended = self._ep_step + 1 >= self._n_steps
             scale, lo, hi, units, t_max, rconst = self._consts
             vector_wrench_steps(self._held(), a, codes, ended, scale, lo, hi, units, t_max, rconst, self._obs, rewards,
                                 slack, self._frames)  # fmt: skip
-            for k in fast:
-                self._finish_fast(k, int(codes[k]), a[k], rewards, slack, terminated, truncated)
+            ready = codes == CODE_READY
+            self._ep_step[ready] += 1  # = after_step (the episode's step count, slack cables, its end)
+            self._lost[ready] |= slack[ready] > 0
+            truncated[ready] = self._ep_step[ready] >= self._n_steps
+            for k in np.flatnonzero(fast & ~ready):
+                self._finish_handed_back(k, int(codes[k]), rewards, slack, terminated, truncated)
+            self._mode[fast & (terminated | truncated)] = ENDED
         return self._obs.copy(), rewards, terminated, truncated, self._infos()
 
     def close_extras(self, **kwargs: Any) -> None:
@@ -222,30 +225,32 @@ class MultiliftVectorEnv(gymnasium.vector.VectorEnv):
             env.close()
 
     # --- the copies -----------------------------------------------------------------------
-    def _stepper(self, k: int):
-        return self.envs[k].task._ep.stepper
-
     def _reset_copy(self, k: int, seed: int | None) -> np.ndarray:
         o, _ = self.envs[k].reset(seed=seed)
         self._mode[k], self._ep_step[k], self._lost[k], self._terminated[k] = PYTHON, 0, False, False
+        self._seeds[k] = self.envs[k].task.episode_seed
         return o
 
     def _after_python_step(self, k: int, done: bool) -> None:
-        """After copy k's own step: ended, or on the compiled step from here on."""
+        """After copy k's own step: ended, or on the compiled step from here on (the
+        record's row count then lives in the step's istate until Python steps it again)."""
         task = self.envs[k].task
         self._ep_step[k] = task._ep.step
         self._lost[k] = task.tension_lost
         self._terminated[k] = task.exit_status is not ExitStatus.COMPLETED
+        stepper = task._ep.stepper
         if done:
             self._mode[k] = ENDED
-        elif task._ep.stepper is not None and self.envs[k].stepper.max_steps is None:
+        elif stepper is not None and self.envs[k].stepper.max_steps is None:
             self._mode[k] = FAST
+            self._steppers[k] = stepper
+            stepper.istate[I_REC_K] = stepper.rec.k
             self._frames[k] = task._held_refs["wrench_frame"]
 
     def _held(self):
         """The copies' holders as a numba typed List (rebuilt when a copy's holder changed:
         a new episode, a fault's new parts); a copy not stepped fast holds a stand-in."""
-        helds = [None if self._mode[k] != FAST else self._stepper(k)._held for k in range(self.num_envs)]
+        helds = [None if self._mode[k] != FAST else self._steppers[k]._held for k in range(self.num_envs)]
         stand_in = next(h for h in helds if h is not None)
         helds = [stand_in if h is None else h for h in helds]
         if len(helds) != len(self._held_objs) or any(a is not b for a, b in zip(helds, self._held_objs)):
@@ -257,48 +262,42 @@ class MultiliftVectorEnv(gymnasium.vector.VectorEnv):
             self._holders = helds
         return self._holders
 
-    def _finish_fast(self, k: int, code: int, a: np.ndarray, rewards, slack, terminated, truncated) -> None:
-        """Copy k after `vector_wrench_steps`: what handed back finished in Python (as
-        `SteppedLoop` finishes it), then the step's end as `MultiliftTask.after_step`."""
-        stepper = self._stepper(k)
+    def _finish_handed_back(self, k: int, code: int, rewards, slack, terminated, truncated) -> None:
+        """Copy k's step where `vector_wrench_steps` handed it back: finished in Python as
+        `SteppedLoop` finishes it, then its end as `MultiliftTask.after_step`."""
+        stepper = self._steppers[k]
         stepper.rec.k = int(stepper.istate[I_REC_K])
         status = ExitStatus.COMPLETED
-        if code != CODE_READY:
-            if code == CODE_NEED_ALLOC:  # = SteppedLoop.finish: ProxSuite, then the rest compiled
-                stepper._python_allocation()
-                stepper._kernel(ST_FORMATION, ST_PHYSICS)
-                status = stepper.begin()
-            elif code in (CODE_EVENT, CODE_REFILL):  # = SteppedLoop.begin
-                stepper._service(code, stepper.step)
-                status = stepper.begin()
-            else:  # CODE_FAILED
-                status = st.CHECK_STATUS[int(stepper.istate[I_STATUS])]
-            self._ep_step[k] += 1
-            ended = status is not ExitStatus.COMPLETED or self._ep_step[k] >= self._n_steps
-            if status is ExitStatus.COMPLETED:  # the frame of this step (a failed one keeps the last)
-                self._frames[k] = st.allocation_frame(stepper.parts.step.desired_frame, stepper.scr.des[3], stepper.scr.c_R)
-            _, _, _, units, t_max, rconst = self._consts
-            rewards[k], slack[k] = observe_copy(stepper.scr, self._frames[k], ended, t_max, units, rconst, self._obs[k])
-        else:
-            self._ep_step[k] += 1
-        task = self.envs[k].task
+        if code == CODE_NEED_ALLOC:  # = SteppedLoop.finish: ProxSuite, then the rest compiled
+            stepper._python_allocation()
+            stepper._kernel(ST_FORMATION, ST_PHYSICS)
+            status = stepper.begin()
+        elif code in (CODE_EVENT, CODE_REFILL):  # = SteppedLoop.begin
+            stepper._service(code, stepper.step)
+            status = stepper.begin()
+        else:  # CODE_FAILED
+            status = st.CHECK_STATUS[int(stepper.istate[I_STATUS])]
+        stepper = self._steppers[k] = self.envs[k].task._ep.stepper
+        self._ep_step[k] += 1
+        ended = status is not ExitStatus.COMPLETED or self._ep_step[k] >= self._n_steps
+        if status is ExitStatus.COMPLETED:  # the frame of this step (a failed one keeps the last)
+            self._frames[k] = st.allocation_frame(stepper.parts.step.desired_frame, stepper.scr.des[3], stepper.scr.c_R)
+        _, _, _, units, t_max, rconst = self._consts
+        rewards[k], slack[k] = observe_copy(stepper.scr, self._frames[k], ended, t_max, units, rconst, self._obs[k])
         self._lost[k] |= slack[k] > 0
         if status is not ExitStatus.COMPLETED:
-            task.exit_status = status
+            self.envs[k].task.exit_status = status
             rewards[k] += self._worst * max(self._n_steps - self._ep_step[k], 0)
             terminated[k] = self._terminated[k] = True
         elif self._ep_step[k] >= self._n_steps:
             truncated[k] = True
-        if terminated[k] or truncated[k]:
-            self._mode[k] = ENDED
 
     def _infos(self) -> dict[str, Any]:
-        t = np.array([float(env.task.simulation.data.time) for env in self.envs])
+        t = np.array([sim.data.time for sim in self._sims])
         code = np.where(self._terminated, 1.0, np.where(self._lost, 0.5, 0.0))
-        seeds = np.array([env.task.episode_seed for env in self.envs], np.int64)
         on = np.ones(self.num_envs, bool)
-        return {"episode_seed": seeds, "_episode_seed": on, "time_s": t, "_time_s": on, "stability_code": code,
-                "_stability_code": on}  # fmt: skip
+        return {"episode_seed": self._seeds.copy(), "_episode_seed": on, "time_s": t, "_time_s": on,
+                "stability_code": code, "_stability_code": on}  # fmt: skip
 
 
 def warm_up() -> None:
@@ -310,7 +309,7 @@ def warm_up() -> None:
         for _ in range(4):
             env.step(np.zeros(env.action_space.shape))
         if AVAILABLE:
-            stepper = env._stepper(0) if env._mode[0] == FAST else None
+            stepper = env._steppers[0] if env._mode[0] == FAST else None
             if stepper is not None:
                 _, _, _, units, t_max, rconst = env._consts
                 observe_copy(stepper.scr, env._frames[0], False, t_max, units, rconst, env._obs[0])
