@@ -112,15 +112,15 @@ def vector_wrench_steps(holders, actions, codes, ended, scale, lo, hi, units, t_
         h = holders[k]
         p, scr, ist = h.parts, h.scr, h.istate
         take_action(p, scr, actions[k], scale, lo, hi)
-        code = run_stages(p, scr, ist, ST_MIDDLE, ST_PHYSICS, False)
-        if code != CODE_STEPPED:
-            codes[k] = code
-            continue
-        while True:  # = SteppedLoop.begin
-            code = run_stages(p, scr, ist, ST_TOP, ST_TOP, False)
-            if code != CODE_CHUNK:
+        first, last = ST_MIDDLE, ST_PHYSICS
+        while True:  # the step begun (middle … physics), then the next one's top (= SteppedLoop.begin)
+            code = run_stages(p, scr, ist, first, last, False)  # one call site: `run_stages` is inlined
+            if code == CODE_CHUNK:
+                ist[I_LAST_CHUNK] = ist[I_STEP]
+            elif code == CODE_STEPPED:
+                first, last = ST_TOP, ST_TOP
+            else:
                 break
-            ist[I_LAST_CHUNK] = ist[I_STEP]
         codes[k] = code
         if code == CODE_READY:
             R = st.allocation_frame(p.step.desired_frame, scr.des[3], scr.c_R)

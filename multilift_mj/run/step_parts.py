@@ -9,7 +9,10 @@ layer's inputs) → bottom (`_bottom`: the helicopters' inversion and lead) → 
 are locals; a call that starts at a later stage reads them from the `Scratch`, one that
 stops early leaves them there, where an agent's action can stand in for a layer's
 (`run.handoff.SteppedLoop`, the environments). `multilift run` runs whole steps
-(`run.compiled._run_steps`). The stage kernels are inlined into `run_stages` (numba IR):
+(`run.compiled._run_steps`). `run_stages` itself is inlined into its callers (the run
+loop, `run.handoff.held_stages`, the vector environment's kernel): a call boundary costs
+~11-13 µs of passing the parts' ~150 arrays, more than most stages' work (measured on the
+hover, `docs/rl.md`). The stage kernels are inlined into `run_stages` (numba IR):
 measured on transport_4heli, ~8 % slower than the former hand-written loop body (stages
 that each took the loop's whole `LoopParts` ran it at half speed: a reference count per
 array per call).
@@ -301,7 +304,7 @@ def _keep_lower(scr, ref_p, ref_v, ref_a, f_ff, v_air, filtered, acc_h):  # prag
     scr.acc_h[:, :] = acc_h
 
 
-@njit
+@njit_inline
 def run_stages(p, scr, istate, first, last, loop):  # pragma: no cover - compiled
     """The compiled control step, written once: its stages `first`…`last` (ST_*), then,
     with `loop`, whole steps until a return code. Between stages the step's numbers are
