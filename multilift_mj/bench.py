@@ -180,26 +180,32 @@ def sweep_bench(runs: int = 140, workers: int = 2, quick: bool = False, baseline
 VECTOR_ENVS = 16
 
 
-def _rl_steps_per_s(steps: int, compiled: bool) -> float:
-    """Control steps per second of one Gymnasium environment on random residuals."""
-    from multilift_mj.gym import MultiliftEnv
-
-    env = MultiliftEnv("hover_mc_cable_angle", "wrench", {"sim.compiled_loop": compiled}, seed=0)
+def _timed_steps(env, steps: int, warm_up: int, reset_on_end: bool) -> float:
+    """Seconds for `steps` random residual actions (uniform ±0.2) on a Gymnasium environment
+    (single or vector), after `warm_up` steps (the kernels load, or compile, once)."""
     rng = np.random.default_rng(0)
-    actions = rng.uniform(-0.2, 0.2, (steps, env.action_space.shape[0])).astype(np.float32)
+    actions = rng.uniform(-0.2, 0.2, (steps, *env.action_space.shape)).astype(np.float32)
     try:
         env.reset(seed=0)
-        for a in actions[:200]:  # warm-up: the kernels load (or compile) once
+        for a in actions[:warm_up]:
             env.step(a)
         env.reset(seed=1)
         t0 = time.perf_counter()
         for a in actions:
             _, _, terminated, truncated, _ = env.step(a)
-            if terminated or truncated:
+            if reset_on_end and (terminated or truncated):  # a vector environment resets its copies itself
                 env.reset()
-        return steps / (time.perf_counter() - t0)
+        return time.perf_counter() - t0
     finally:
         env.close()
+
+
+def _rl_steps_per_s(steps: int, compiled: bool) -> float:
+    """Control steps per second of one Gymnasium environment on random residuals."""
+    from multilift_mj.gym import MultiliftEnv
+
+    env = MultiliftEnv("hover_mc_cable_angle", "wrench", {"sim.compiled_loop": compiled}, seed=0)
+    return steps / _timed_steps(env, steps, 200, reset_on_end=True)
 
 
 def _rl_vector_steps_per_s(steps: int, num_envs: int = VECTOR_ENVS) -> float:
@@ -208,19 +214,7 @@ def _rl_vector_steps_per_s(steps: int, num_envs: int = VECTOR_ENVS) -> float:
     from multilift_mj.gym.vector import MultiliftVectorEnv
 
     env = MultiliftVectorEnv(num_envs, "hover_mc_cable_angle", seed=0)
-    rng = np.random.default_rng(0)
-    actions = rng.uniform(-0.2, 0.2, (steps, *env.action_space.shape))
-    try:
-        env.reset(seed=0)
-        for a in actions[:50]:  # warm-up: the kernels load (or compile) once
-            env.step(a)
-        env.reset(seed=1)
-        t0 = time.perf_counter()
-        for a in actions:
-            env.step(a)
-        return steps * num_envs / (time.perf_counter() - t0)
-    finally:
-        env.close()
+    return steps * num_envs / _timed_steps(env, steps, 50, reset_on_end=False)
 
 
 def rl_bench(quick: bool = False) -> dict[str, float]:
